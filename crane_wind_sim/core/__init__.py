@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import InputError, IntegrationError, ParameterError
+from .errors import DivergenceError, InputError, IntegrationError, ParameterError
 from .params import (
     JOINT_NAMES,
     AeroParams,
@@ -21,6 +21,7 @@ __all__ = [
     'JOINT_NAMES',
     'AeroParams',
     'CraneParams',
+    'DivergenceError',
     'InitialParams',
     'InputError',
     'InputParams',

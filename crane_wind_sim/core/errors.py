@@ -13,3 +13,7 @@ class InputError(ValueError):
 
 class IntegrationError(RuntimeError):
     """The integrator could not advance the state."""
+
+
+class DivergenceError(IntegrationError):
+    """The state left what the parameters allow: not finite, or more kinetic energy than possible."""

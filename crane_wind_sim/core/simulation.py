@@ -29,6 +29,7 @@ from .actuator import (
 )
 from .aero import profile_factor
 from .crane import boom_tip
+from .divergence import check_state, kinetic_energy_bound
 from .errors import InputError, IntegrationError
 from .jit import jit
 from .load import (
@@ -322,6 +323,7 @@ class Simulation:
         self._params = params
         self._model = LoadModel(params)
         self._tip_anemometer = _tip_anemometer(params)
+        self._energy_bound = kinetic_energy_bound(params, max_wind=ABSURD_WIND, min_tip_height=MIN_TIP_HEIGHT)
         self._limits = np.array(
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits]
         )
@@ -489,7 +491,8 @@ class Simulation:
         """Advance one tick of 1/rate_hz with the inputs held; return the new snapshot.
 
         Raises:
-            IntegrationError: The integrator failed; the state is left as it was.
+            IntegrationError: The integrator failed; the state is left as it was. A
+                DivergenceError if the state went non-finite or passed the energy bound.
         """
         self.advance()
         return self.snapshot()
@@ -498,7 +501,8 @@ class Simulation:
         """Advance one tick of 1/rate_hz with the inputs held, without making a snapshot.
 
         Raises:
-            IntegrationError: The integrator failed; the state is left as it was.
+            IntegrationError: The integrator failed; the state is left as it was. A
+                DivergenceError if the state went non-finite or passed the energy bound.
         """
         p = self._params
         dt_ns = p.integrator.dt_ns
@@ -514,9 +518,8 @@ class Simulation:
             y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
         else:
             y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(status, args)
-        if not np.all(np.isfinite(y)):
-            msg = f'non-finite state at t = {(self._time_ns + dt_ns) * 1e-9:.9g} s'
-            raise IntegrationError(msg)
+        # The divergence guard: a non-finite state, or more kinetic energy than possible.
+        check_state(y, p.load.mass, self._model.inertia, self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
         self._y = y
         self._q, self._qd = q, qd
         self._h = h

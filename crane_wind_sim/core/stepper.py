@@ -14,7 +14,7 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from .errors import IntegrationError
+from .errors import DivergenceError, IntegrationError
 from .jit import is_compiled, jit
 
 # Butcher tableau of Dormand & Prince (1980), 5th-order solution with 4th-order embedded.
@@ -150,11 +150,13 @@ def check(status: int, t: float, h: float, err: float, max_steps: int) -> None:
     """Raise the IntegrationError that a raw integrator's status stands for.
 
     Raises:
-        IntegrationError: status is not OK.
+        DivergenceError: The state became non-finite.
+        IntegrationError: The step budget ran out or the step size underflowed.
     """
     if status == NON_FINITE:
         msg = f'non-finite state at t = {t:.9g} s (step {h:.3g} s)'
-    elif status == BUDGET:
+        raise DivergenceError(msg)
+    if status == BUDGET:
         msg = f'step budget of {max_steps} exhausted at t = {t:.9g} s (step {h:.3g} s, error ratio {err:.3g})'
     elif status == UNDERFLOW:
         msg = f'step size underflow ({h:.3g} s) at t = {t:.9g} s'

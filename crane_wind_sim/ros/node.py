@@ -16,7 +16,10 @@ each ~/step call runs steps_per_call ticks and answers when they are published.
 Inputs are never trusted: a malformed or invalid message (interface.InputError) is counted on its
 topic, logged at most once a second per topic, reported on /diagnostics and otherwise ignored. A
 tick the integrator cannot do publishes nothing and keeps the last good state (ERROR on
-/diagnostics); a snapshot with a non-finite number is never published.
+/diagnostics); a snapshot with a non-finite number is never published. A divergence (the core's
+DivergenceError: a non-finite state, or more kinetic energy than the parameters allow) halts the
+loop on the last good state, ERROR on /diagnostics naming the cause, until ~/reset: ticks then
+still take parameters and inputs but step nothing and publish nothing.
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
 from .. import config, interface, markers
-from ..core import InputError, IntegrationError, ParameterError, Simulation, Snapshot, safety
+from ..core import DivergenceError, InputError, IntegrationError, ParameterError, Simulation, Snapshot, safety
 from ..core.simulation import MIN_TIP_HEIGHT
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, wind
@@ -151,6 +154,7 @@ class CraneSimNode(Node):
         self._ticks = 0
         self._failed = 0
         self._error = ''
+        self._diverged = ''
         self._overruns_mark = 0
         self._tick_ns_sum = 0
         self._tick_ns_max = 0
@@ -359,10 +363,16 @@ class CraneSimNode(Node):
         if tip_speed != self._tip_speed:
             self._tip_gust.add(self._sim.time_ns, tip_speed)
             self._tip_speed = tip_speed
+        if self._diverged:
+            return False
         try:
             snap = self._sim.step()
+        except DivergenceError as exc:
+            return self._halt(str(exc))
         except IntegrationError as exc:
             return self._fail(f'integration failed: {exc}')
+        except ArithmeticError as exc:  # the compiled core on a state gone wrong
+            return self._halt(f'{type(exc).__name__}: {exc}')
         if not is_finite(snap):
             return self._fail(f'non-finite output at t = {snap.time_ns * 1e-9:.9g} s, not published')
         self._error = ''
@@ -374,6 +384,10 @@ class CraneSimNode(Node):
         self._tick_ns_max = max(self._tick_ns_max, took)
         self._ticks_in_report += 1
         return True
+
+    def _halt(self, cause: str) -> bool:
+        self._diverged = f'diverged: {cause}; ~/reset to recover'
+        return self._fail(self._diverged)
 
     def _fail(self, text: str) -> bool:
         self._failed += 1
@@ -447,6 +461,7 @@ class CraneSimNode(Node):
         self._tip_speed = None
         self._markers_last = None
         self._error = ''
+        self._diverged = ''
         self._last = self._good(self._sim.snapshot())
         self._report_sim = 0
         response.success = True
