@@ -471,13 +471,16 @@ class BagWriter:
         """Discard the bag.
 
         An atomic writer leaves the final path untouched; a streamed one removes its bag
-        directory.
+        directory. The storage's own error on abort (the disk that failed the write is still
+        full) is not raised: the error that led here is the one to report.
 
         """
         writer, self._writer = self._writer, None
         try:
             if writer is not None:
                 writer.abort()
+        except OSError:
+            pass  # the storage failing again (a full disk): what it wrote is removed below
         finally:
             self._remove_partial()
             self._unlock()
