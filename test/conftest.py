@@ -47,6 +47,9 @@ def ros_domain_id(monkeypatch: pytest.MonkeyPatch) -> int:
 def pytest_configure(config: pytest.Config) -> None:
     """Register the suite's markers."""
     config.addinivalue_line('markers', 'slow: takes more than a few seconds (-m "not slow")')
+    config.addinivalue_line(
+        'markers', 'soak: runs for an hour or more; deselected by default (setup.cfg), run with -m soak'
+    )
 
 
 ROOT = Path(__file__).resolve().parents[1]
