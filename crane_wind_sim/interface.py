@@ -105,6 +105,17 @@ def _zero_covariance() -> np.ndarray:
     return np.zeros(36, dtype=np.float64)
 
 
+def body_velocity(snap: Snapshot) -> tuple[float, float, float]:
+    """Return the load's velocity in its own frame (the odometry's twist), m/s."""
+    r = quat_to_matrix(snap.orientation)
+    v = snap.velocity
+    return (
+        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
+        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
+        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
+    )
+
+
 def output_messages(
     snap: Snapshot, *, frame_id: str = 'world', load_frame_id: str = 'load'
 ) -> dict[str, Any]:
@@ -120,9 +131,7 @@ def output_messages(
     """
     t = snap.time_ns
     head = _header(t, frame_id)
-    r = quat_to_matrix(snap.orientation)
-    v = snap.velocity
-    v_body = tuple(r[0][i] * v[0] + r[1][i] * v[1] + r[2][i] * v[2] for i in range(3))
+    v_body = body_velocity(snap)
     pose = _pose(snap)
     odom = _T['nav_msgs/msg/Odometry'](
         header=head,

@@ -1,0 +1,126 @@
+"""Tests of the outputs' CDR fast path against the rosbags serialisation it stands in for."""
+
+from __future__ import annotations
+
+import math
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from crane_wind_sim import config
+from crane_wind_sim.cdr import OutputEncoder
+from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
+from crane_wind_sim.interface import OUTPUTS, body_velocity, deserialize, output_messages, serialize
+
+# Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
+finite = st.floats(allow_nan=False, allow_infinity=False)
+vec3 = st.tuples(finite, finite, finite)
+vec4 = st.tuples(finite, finite, finite, finite)
+unit_quaternion = (
+    st.tuples(*[st.floats(-1.0, 1.0)] * 4)
+    .filter(lambda q: sum(x * x for x in q) > 1e-6)
+    .map(lambda q: tuple(x / math.sqrt(sum(y * y for y in q)) for x in q))
+)
+snapshots = st.builds(
+    Snapshot,
+    time_ns=st.integers(0, 2**31 * 10**9 - 1),  # builtin_interfaces/Time.sec is an int32
+    position=vec3,
+    orientation=unit_quaternion,
+    velocity=vec3,
+    angular_velocity=vec3,
+    bryant_angles=vec3,
+    tension=finite,
+    rope_force=vec3,
+    hook=vec3,
+    boom_tip=vec3,
+    wind=vec3,
+    wind_force=vec3,
+    effective_area=finite,
+    joint_positions=vec4,
+    joint_velocities=vec4,
+    constraint_error=finite,
+    slack=st.booleans(),
+)
+# Lengths 0..12 put the string's end at every offset mod 8, so every padding before a double occurs.
+ascii_frames = st.text(alphabet=st.characters(min_codepoint=0, max_codepoint=127), max_size=12)
+
+
+def _assert_same_bytes(snap: Snapshot, frame_id: str, load_frame_id: str) -> None:
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
+    msgs = output_messages(snap, frame_id=frame_id, load_frame_id=load_frame_id)
+    assert set(msgs) == set(OUTPUTS)
+    for key in OUTPUTS:
+        assert encoder.encode(snap, key) == serialize(msgs[key]), key
+
+
+def _simulated_snapshots() -> list[Snapshot]:
+    sim = Simulation(config.to_sim_params(config.defaults()))
+    sim.set_wind((9.0, -4.0, 0.5))
+    sim.command_velocity('slew', 0.2)
+    sim.command_velocity('luff', -0.05)
+    return [sim.step() for _ in range(300)]
+
+
+@settings(max_examples=300, deadline=None)
+@given(snapshots, ascii_frames, ascii_frames)
+def test_encoder_matches_rosbags_for_any_snapshot(snap, frame_id, load_frame_id) -> None:
+    """For any snapshot and ASCII frame ids, every output's bytes are those rosbags serialises."""
+    _assert_same_bytes(snap, frame_id, load_frame_id)
+
+
+def test_encoder_matches_rosbags_for_a_simulated_run() -> None:
+    """Snapshots of a slewing crane in wind encode as rosbags does and decode to their own values."""
+    encoder = OutputEncoder(frame_id='map', load_frame_id='hook_load')
+    snaps = _simulated_snapshots()
+    assert len({s.time_ns for s in snaps}) == len(snaps)
+    assert snaps[0].joint_positions[0] != snaps[-1].joint_positions[0]  # the crane did slew
+    for snap in snaps[::10] + [snaps[-1]]:
+        _assert_same_bytes(snap, 'map', 'hook_load')
+        back = {key: deserialize(encoder.encode(snap, key), topic.msgtype) for key, topic in OUTPUTS.items()}
+        for key, msg in back.items():
+            if key != 'effective_area':
+                assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == snap.time_ns, key
+                assert msg.header.frame_id == ('' if key == 'joint_states' else 'map'), key
+        p, q = back['pose'].pose.position, back['pose'].pose.orientation
+        assert (p.x, p.y, p.z) == snap.position
+        assert (q.w, q.x, q.y, q.z) == snap.orientation
+        odom = back['odom']
+        assert odom.child_frame_id == 'hook_load'
+        assert odom.pose.pose == back['pose'].pose
+        lin, ang = odom.twist.twist.linear, odom.twist.twist.angular
+        assert (lin.x, lin.y, lin.z) == body_velocity(snap)
+        assert (ang.x, ang.y, ang.z) == snap.angular_velocity
+        assert not odom.pose.covariance.any() and not odom.twist.covariance.any()
+        js = back['joint_states']
+        assert list(js.name) == list(JOINT_NAMES)
+        assert tuple(js.position) == snap.joint_positions
+        assert tuple(js.velocity) == snap.joint_velocities
+        assert tuple(js.effort) == (0.0, 0.0, 0.0, snap.tension)
+        b = back['bryant_angles'].vector
+        assert (b.x, b.y, b.z) == snap.bryant_angles
+        for key, value in (('tension', snap.rope_force), ('wind_force', snap.wind_force)):
+            f, t = back[key].wrench.force, back[key].wrench.torque
+            assert (f.x, f.y, f.z) == value, key
+            assert (t.x, t.y, t.z) == (0.0, 0.0, 0.0), key
+        tip, w = back['boom_tip'].point, back['wind'].vector
+        assert (tip.x, tip.y, tip.z) == snap.boom_tip
+        assert (w.x, w.y, w.z) == snap.wind
+        assert back['effective_area'].data == snap.effective_area
+
+
+def test_encoder_matches_rosbags_for_utf8_frame_ids() -> None:
+    """Frame ids whose UTF-8 is longer than their characters encode as rosbags does, and decode back."""
+    snap = _simulated_snapshots()[-1]
+    for frame_id, load_frame_id in (('wörld', 'läst'), ('起重机', 'ü'), ('🏗️', 'Last·1'), ('é' * 7, '')):
+        assert len(frame_id.encode()) != len(frame_id) or len(load_frame_id.encode()) != len(load_frame_id)
+        _assert_same_bytes(snap, frame_id, load_frame_id)
+        odom = deserialize(OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id).encode(snap, 'odom'),
+                           OUTPUTS['odom'].msgtype)
+        assert (odom.header.frame_id, odom.child_frame_id) == (frame_id, load_frame_id)
+
+
+@settings(max_examples=100, deadline=None)
+@given(snapshots, st.text(max_size=8), st.text(max_size=8))
+def test_encoder_matches_rosbags_for_any_unicode_frame_ids(snap, frame_id, load_frame_id) -> None:
+    """For any Unicode frame ids (non-ASCII too), every output's bytes are those rosbags serialises."""
+    _assert_same_bytes(snap, frame_id, load_frame_id)
