@@ -6,12 +6,14 @@ call in lockstep) applies the pending parameter changes, then every queued input
 (as the offline simulator applies, before a tick, every input whose time has come), steps the
 core once by the fixed dt = 1/rate_hz, and publishes the outputs' CDR bytes, stamped in sim time.
 
-Timing. real_time_factor > 0: a timer on the steady clock at period dt / real_time_factor, one
-tick per call as a rule; a late call makes up the ticks due, a loop that cannot keep up gives
-ticks up and reports them as overruns (schedule.py). real_time_factor = 0 (as fast as possible):
-a zero-period timer whose calls each run ticks for up to BATCH_S of steady time, then hand back
-to the executor so that inputs and services are served between batches. lockstep: no tick timer;
-each ~/step call runs steps_per_call ticks and answers when they are published.
+Timing. The ticks run in a thread of their own (loop.py), not on an executor timer: the
+executor's thread serves messages, services, parameters and diagnostics, and one lock keeps a
+tick and those callbacks apart. real_time_factor > 0: a tick every dt / real_time_factor on the
+steady clock, one per wake-up as a rule; a late wake-up makes up the ticks due, a loop that
+cannot keep up gives ticks up and reports them as overruns (schedule.py). real_time_factor = 0
+(as fast as possible): ticks for up to BATCH_S of steady time at a go, then the lock is let go
+for the callbacks waiting on it. lockstep: no loop thread; each ~/step call runs steps_per_call
+ticks and answers when they are published.
 
 Inputs are never trusted: a malformed or invalid message (interface.InputError) is counted on its
 topic, logged at most once a second per topic, reported on /diagnostics and otherwise ignored. A
@@ -24,9 +26,13 @@ still take parameters and inputs but step nothing and publish nothing.
 
 from __future__ import annotations
 
+import gc
 import math
 import signal
 import sys
+import threading
+import time
+import traceback
 from collections import deque
 from collections.abc import Iterator
 from functools import partial
@@ -46,24 +52,33 @@ from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
-from .. import config, interface, markers
+from .. import cdr, config, interface, markers
 from ..core import DivergenceError, InputError, IntegrationError, ParameterError, Simulation, Snapshot, safety
 from ..core.simulation import MIN_TIP_HEIGHT
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, wind
 from .diagnostics import Counts, TopicCounter
+from .loop import Loop
 from .schedule import Schedule
 
 BATCH_S = 0.01
-"""Longest run of ticks in one timer call when running as fast as possible, s."""
+"""Longest run of ticks at a go when running as fast as possible, s."""
+YIELD_S = 0.0002
+"""Pause after each such run, for the callbacks waiting on the lock, s."""
 CATCH_UP = 10
-"""Most ticks one timer call runs to make up for a late call."""
+"""Most ticks one wake-up of the loop runs to make up for a late one..."""
+CATCH_UP_S = 0.1
+"""... or, if more, as many as fill this time, s: a stall up to this long costs no sim time."""
+IDLE_S = 0.1
+"""Longest sleep of the loop while paused, s (a resumption wakes it at once)."""
+SWITCH_INTERVAL_S = 0.0002
+"""The executable's GIL switch interval, s: the longest the loop waits for a busy callback."""
 QUEUE_SIZE = 10_000
 """Inputs held between ticks; past this the oldest are dropped (and counted)."""
 LOG_PERIOD_S = 1.0
 """At most one log line per input topic and kind of problem in this time, s."""
-STOP_POLL_S = 0.1
-"""Longest wait of the executor between looks at the stop flag, s."""
+STOP_POLL_S = 0.5
+"""Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
 
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -124,13 +139,15 @@ class CraneSimNode(Node):
         # start, and not in the first tick of the loop.
         Simulation(checked.sim).step()
         self._sim = Simulation(checked.sim)
-        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._frame_id: str = values['frame_id']
         self._load_frame_id: str = values['load_frame_id']
+        self._encoder = cdr.OutputEncoder(frame_id=self._frame_id, load_frame_id=self._load_frame_id)
         self._lockstep: bool = values['lockstep']
         self._rtf: float = values['real_time_factor']
         self._pending = False
         self._paused = False
+        self._lock = threading.RLock()
+        """Held by a tick, and by every callback that reads or changes what a tick uses."""
         self._queue: deque[tuple[str, Any]] = deque(maxlen=QUEUE_SIZE)
         self._throttle = diagnostics.Throttle(round(LOG_PERIOD_S * 1e9))
 
@@ -150,7 +167,7 @@ class CraneSimNode(Node):
             self._counters[key] = TopicCounter(a.topic)
 
         # Loop figures: since start, and since the last diagnostics report.
-        self._schedule = Schedule(self._period_ns(), catch_up=CATCH_UP)
+        self._schedule = Schedule(self._period_ns(), catch_up=CATCH_UP, catch_up_ns=CATCH_UP_S * 1e9)
         self._ticks = 0
         self._failed = 0
         self._error = ''
@@ -176,15 +193,23 @@ class CraneSimNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
-        self._timer = None
-        if not self._lockstep:
-            self._timer = self.create_timer(self._period_ns() * 1e-9, self._on_timer, clock=self._steady)
         rate = values['diagnostics_rate_hz']
         if rate > 0.0:
-            self.create_timer(1.0 / rate, self._on_diagnostics, clock=self._steady)
+            self.create_timer(1.0 / rate, self._on_diagnostics, clock=Clock(clock_type=ClockType.STEADY_TIME))
         mode = 'lockstep' if self._lockstep else f'real_time_factor {self._rtf:g}'
         more = f', {len(self._anemometers)} further anemometer(s)' if self._anemometers else ''
         self.get_logger().info(f'running at {checked.sim.integrator.rate_hz:g} Hz, {mode}{more}')
+        self._loop: Loop | None = None
+        if not self._lockstep:
+            self._loop = Loop(self._run_due, name='crane_sim loop', on_error=self._on_loop_error)
+            self._loop.start()
+
+    def destroy_node(self) -> None:
+        """Stop the loop's thread (after its tick in progress), then destroy the node."""
+        loop = getattr(self, '_loop', None)
+        if loop is not None:
+            loop.stop()
+        super().destroy_node()
 
     def _declare(self, values: dict[str, Any]) -> None:
         for spec in config.PARAMETERS:
@@ -252,7 +277,7 @@ class CraneSimNode(Node):
     # Inputs ------------------------------------------------------------------------------
 
     def _now(self) -> int:
-        return self._steady.now().nanoseconds
+        return time.monotonic_ns()  # the steady clock (ROS's steady time is the same clock)
 
     def _log(self, key: str, text: str) -> None:
         held = self._throttle.ready(key, self._now())
@@ -265,11 +290,13 @@ class CraneSimNode(Node):
         try:
             msg = interface.deserialize(data, msgtype)
         except InputError as exc:
-            self._bad(key, str(exc))
+            with self._lock:
+                self._bad(key, str(exc))
             return
-        if len(self._queue) == self._queue.maxlen:
-            self._counters[self._queue[0][0]].dropped += 1
-        self._queue.append((key, msg))
+        with self._lock:
+            if len(self._queue) == self._queue.maxlen:
+                self._counters[self._queue[0][0]].dropped += 1
+            self._queue.append((key, msg))
 
     def _bad(self, key: str, text: str) -> None:
         counter = self._counters[key]
@@ -322,8 +349,11 @@ class CraneSimNode(Node):
         return SetParametersResult(successful=True)
 
     def _on_parameters_set(self, changes: list[Parameter]) -> None:
-        self._values = parameters.merged(self._values, changes)
-        self._pending = True
+        with self._lock:
+            self._values = parameters.merged(self._values, changes)
+            self._pending = True
+        if self._loop is not None:
+            self._loop.wake()  # a new real_time_factor takes effect now, not after the old period
 
     def _apply_pending(self) -> None:
         if not self._pending:
@@ -338,8 +368,6 @@ class CraneSimNode(Node):
         if rtf != self._rtf:
             self._rtf = rtf
             self._schedule.restart(self._period_ns())
-            if self._timer is not None:
-                self._timer.timer_period_ns = round(self._period_ns())
 
     def _period_ns(self) -> float:
         """Return the tick timer's period, ns (0: as fast as possible)."""
@@ -396,11 +424,9 @@ class CraneSimNode(Node):
         return False
 
     def _publish(self, snap: Snapshot) -> None:
-        messages = interface.output_messages(snap, frame_id=self._frame_id, load_frame_id=self._load_frame_id)
-        for key, msg in messages.items():
-            publisher = self._publishers_by_key[key]
-            if publisher.get_subscription_count():  # serializing is most of a tick's cost
-                publisher.publish(interface.serialize(msg))
+        for key, publisher in self._publishers_by_key.items():
+            if publisher.get_subscription_count():  # encoding is a good part of a tick's cost
+                publisher.publish(self._encoder.encode(snap, key))
         if self._markers_publisher is not None and self._markers_period is not None:
             if markers.due(snap.time_ns, self._markers_last, self._markers_period):
                 self._markers_last = snap.time_ns
@@ -418,23 +444,46 @@ class CraneSimNode(Node):
             return None
         return safety.assess(gust, self._lift)
 
-    def _on_timer(self) -> None:
-        if self._paused:
-            self._schedule.restart()
-            return
-        if self._rtf == 0.0:
-            deadline = self._now() + round(BATCH_S * 1e9)
-            while self._tick() and not self._paused and self._rtf == 0.0 and self._now() < deadline:
-                pass
-            return
-        for _ in range(self._schedule.take(self._now())):
-            rtf = self._rtf
-            if not self._tick() or self._rtf != rtf:
-                return  # failed, or retimed by a parameter change
+    def _run_due(self, now: int) -> int | None:
+        """Run the ticks due at steady time now (the loop's thread); return when to come back, ns."""
+        with self._lock:
+            self._apply_pending()  # a new real_time_factor sets the schedule before it is read
+            if self._paused:
+                self._schedule.restart()
+                return now + round(IDLE_S * 1e9)
+            if self._rtf == 0.0:
+                deadline = now + round(BATCH_S * 1e9)
+                while self._tick():
+                    if self._paused or self._rtf != 0.0 or self._now() >= deadline:
+                        return self._now() + round(YIELD_S * 1e9)
+                # a failed tick: try again a tick later, not in a busy loop
+                return self._now() + self._sim.params.integrator.dt_ns
+            due = self._schedule.take(now)
+        for _ in range(due):
+            with self._lock:
+                rtf = self._rtf
+                if self._paused or not self._tick() or self._rtf != rtf:
+                    break  # paused, failed, or retimed by a parameter change
+        with self._lock:
+            nxt = self._schedule.due_ns
+        return None if nxt is None else math.ceil(nxt)
+
+    def _on_loop_error(self, exc: Exception) -> bool:
+        """A fault in the loop outside the core's own errors: report it; go on while ROS runs."""
+        if not self.context.ok():
+            return False
+        with self._lock:
+            self._fail(f'internal error in the loop: {type(exc).__name__}: {exc}')
+        self.get_logger().error(''.join(traceback.format_exception(exc)).rstrip())
+        return True
 
     # Services ----------------------------------------------------------------------------
 
     def _on_step(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            return self._step(response)
+
+    def _step(self, response: Trigger.Response) -> Trigger.Response:
         if not self._lockstep:
             response.success = False
             response.message = 'not in lockstep mode (parameter lockstep is false)'
@@ -453,6 +502,10 @@ class CraneSimNode(Node):
         return response
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            return self._reset(response)
+
+    def _reset(self, response: Trigger.Response) -> Trigger.Response:
         self._apply_pending()
         self._sim.reset()
         self._queue.clear()
@@ -469,11 +522,14 @@ class CraneSimNode(Node):
         return response
 
     def _on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
-        self._paused = bool(request.data)
-        self._schedule.restart()
+        with self._lock:
+            self._paused = bool(request.data)
+            self._schedule.restart()
+            state = 'paused' if self._paused else 'running'
+            response.message = f'{state} at t = {self._sim.time_ns * 1e-9:.9f} s'
+        if self._loop is not None:
+            self._loop.wake()
         response.success = True
-        state = 'paused' if self._paused else 'running'
-        response.message = f'{state} at t = {self._sim.time_ns * 1e-9:.9f} s'
         return response
 
     # Diagnostics -------------------------------------------------------------------------
@@ -487,6 +543,10 @@ class CraneSimNode(Node):
 
     def diagnostic_statuses(self, *, mark: bool = True) -> list[diagnostics.Status]:
         """Return the node's statuses now; mark=True starts a new report period."""
+        with self._lock:
+            return self._statuses(mark)
+
+    def _statuses(self, mark: bool) -> list[diagnostics.Status]:
         now = self._now()
         sim_now = self._sim.time_ns
         elapsed = now - self._report_steady
@@ -559,9 +619,9 @@ class CraneSimNode(Node):
         )
 
     def _on_diagnostics(self) -> None:
-        array = convert.diagnostic_array(
-            self.diagnostic_statuses(), time_ns=self._sim.time_ns, hardware_id=self.get_fully_qualified_name()
-        )
+        with self._lock:
+            statuses, time_ns = self.diagnostic_statuses(), self._sim.time_ns
+        array = convert.diagnostic_array(statuses, time_ns=time_ns, hardware_id=self.get_fully_qualified_name())
         self._diagnostics_publisher.publish(array)
 
 
@@ -590,8 +650,9 @@ def param_files(argv: list[str]) -> list[str]:
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; return the exit code.
 
-    SIGINT and SIGTERM only set a flag; the main loop sees it between callbacks and stops, so no
-    callback is cut off by a context shut down under it.
+    The executor spins in a thread of its own and wakes only when something comes in; the main
+    thread sleeps until SIGINT or SIGTERM (their handlers only set a flag), then shuts the
+    executor down, which lets its callback in progress finish, and stops the loop's thread.
 
     Args:
         args: Command line (program name first), sys.argv if None; ROS arguments follow --ros-args.
@@ -608,11 +669,8 @@ def main(args: list[str] | None = None) -> int:
     except ParameterError as exc:
         print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
         return 2
-    stop: list[int] = []
-    previous = {
-        sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
-        for sig in (signal.SIGINT, signal.SIGTERM)
-    }
+    stop = threading.Event()
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
     try:
         try:
@@ -629,11 +687,18 @@ def main(args: list[str] | None = None) -> int:
         except ParameterError as exc:
             print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
             return 2
+        # The loop's thread waits for the GIL at most this long when a callback holds it; what
+        # the set-up allocated is kept out of the collector's full passes (no long pauses).
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
+        gc.freeze()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while not stop and rclpy.ok():
-            executor.spin_once(timeout_sec=STOP_POLL_S)
+        spinner = threading.Thread(target=executor.spin, name='crane_sim executor', daemon=True)
+        spinner.start()
+        while not stop.wait(STOP_POLL_S) and rclpy.ok() and spinner.is_alive():
+            pass
         executor.shutdown()
+        spinner.join(STOP_POLL_S * 10)
         return 0
     finally:
         if node is not None:

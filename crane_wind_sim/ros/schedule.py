@@ -2,7 +2,8 @@
 
 Tick n is due at t0 + n * period, t0 the time of the first call. Each timer call takes every tick
 due by now (a call up to half a period early still takes its tick, so the timer's own phase does
-not matter), at most `catch_up` of them: a short stall is made up and costs no sim time. Ticks
+not matter), at most `catch_up` of them, or as many as fill `catch_up_ns` if more: a short stall
+(of the process, or of a virtual machine's CPU) is made up and costs no sim time. Ticks
 still due beyond that are given up and counted as overruns: sim time falls behind wall time.
 """
 
@@ -20,10 +21,11 @@ def percentiles(values: list[float]) -> tuple[float, float]:
 class Schedule:
     """The tick schedule of a loop at a fixed period, with its timing figures."""
 
-    def __init__(self, period_ns: float, *, catch_up: int = 10, kept: int = 1000) -> None:
+    def __init__(self, period_ns: float, *, catch_up: int = 10, catch_up_ns: float = 0.0, kept: int = 1000) -> None:
         """Schedule ticks every period_ns; keep the figures of the last kept calls and ticks."""
         self.period_ns = float(period_ns)
         self.catch_up = catch_up
+        self.catch_up_ns = float(catch_up_ns)
         self.overruns = 0
         """Ticks given up, since start."""
         self.late = 0
@@ -51,7 +53,8 @@ class Schedule:
         if self._next is None:
             self._next = float(now_ns)
         n = 0
-        while self._next <= now_ns + 0.5 * period and n < self.catch_up:
+        most = max(self.catch_up, int(self.catch_up_ns // period)) if period > 0.0 else self.catch_up
+        while self._next <= now_ns + 0.5 * period and n < most:
             lateness = max(0.0, now_ns - self._next)
             self.lateness.append(lateness)
             if lateness > period:
@@ -64,14 +67,21 @@ class Schedule:
             self._next += missed * period
         return n
 
+    @property
+    def due_ns(self) -> float | None:
+        """Return the steady time the next tick is due, ns; None before the first call."""
+        return self._next
+
     def period_error(self) -> tuple[float, float] | None:
         """Return p50 and p99 of |interval between calls - period|, ns, None before two calls."""
-        if not self.intervals:
+        intervals = list(self.intervals)  # one copy: the loop's thread may append meanwhile
+        if not intervals:
             return None
-        return percentiles([abs(i - self.period_ns) for i in self.intervals])
+        return percentiles([abs(i - self.period_ns) for i in intervals])
 
     def lateness_percentiles(self) -> tuple[float, float] | None:
         """Return p50 and p99 of the ticks' lateness, ns, None before any tick."""
-        if not self.lateness:
+        lateness = list(self.lateness)
+        if not lateness:
             return None
-        return percentiles(list(self.lateness))
+        return percentiles(lateness)

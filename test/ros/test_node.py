@@ -295,14 +295,14 @@ def test_as_fast_as_possible_outruns_real_time(ros_domain_id: int) -> None:
         assert wall < 2.0 / 1.5
 
 
-def test_real_time_factor_change_applies_to_the_timer(ros_domain_id: int) -> None:
+def test_real_time_factor_change_applies_to_the_loop(ros_domain_id: int) -> None:
     """Setting real_time_factor at run time changes the tick period at the next tick."""
     with running({'real_time_factor': 1.0}, ros_domain_id) as h:
         node = h.node
         h.until(lambda: node.ticks >= 2, what='ticks')
         (result,) = node.set_parameters([Parameter('real_time_factor', value=4.0)])
         assert result.successful
-        h.until(lambda: node._timer.timer_period_ns == 2_500_000, what='the timer period to follow')
+        h.until(lambda: node.schedule.period_ns == 2_500_000, what='the tick period to follow')
 
 
 # Bad inputs -----------------------------------------------------------------------------

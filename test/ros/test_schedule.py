@@ -35,6 +35,20 @@ def test_ticks_beyond_catch_up_are_given_up() -> None:
     assert s.lateness_percentiles() is not None
 
 
+def test_catch_up_time_makes_up_a_stall_of_that_length_at_any_rate() -> None:
+    """catch_up_ns: at 1 kHz a 60 ms stall is made up whole (60 ticks > catch_up), a 150 ms one in part."""
+    s = Schedule(1 * MS, catch_up=10, catch_up_ns=100 * MS)
+    s.take(0)
+    assert s.take(60 * MS) == 60  # due at 1..60 ms
+    assert s.overruns == 0
+    assert s.take(210 * MS) == 100  # due at 61..210 ms: 150, of which 100 are made up
+    assert s.overruns == 50
+    assert s.take(211 * MS) == 1
+    slow = Schedule(10 * MS, catch_up=10, catch_up_ns=50 * MS)  # the tick count is the larger here
+    slow.take(0)
+    assert slow.take(100 * MS) == 10
+
+
 def test_restart_forgets_the_schedule() -> None:
     """After a pause the schedule starts again at the next call, with no overruns."""
     s = Schedule(10 * MS)
