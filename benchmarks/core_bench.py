@@ -4,13 +4,21 @@
 
 For each tolerance setting: wall time, real-time factor, and the largest centre-of-mass distance
 from a reference run of the same model and inputs integrated by scipy's DOP853 at rtol 1e-12.
+Then the same right-hand side integrated by scipy.integrate.solve_ivp (RK45, DOP853) piece by
+piece, at the loosest tolerance of a sweep that keeps the centre of mass within 0.1 mm, beside
+the core's fastest setting within 0.1 mm. MuJoCo at equal accuracy: benchmarks/mujoco_bench.py.
 """
 
 from __future__ import annotations
 
 import argparse
 
-from reference import TOLERANCES, load_scenario, max_distance, reference, trajectory
+from reference import TOLERANCES, load_scenario, max_distance, reference, scipy_integrator, trajectory
+
+ACCURACY = 1e-4
+"""The accuracy the comparison is made at: centre of mass within 0.1 mm of the reference, m."""
+SCIPY_RTOLS = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
+"""The sweep of solve_ivp's rtol (atol = rtol / 100) for the loosest within ACCURACY."""
 
 
 def main() -> None:
@@ -25,6 +33,7 @@ def main() -> None:
     ref = reference(scenario)
     print(f'paper-crane-cycle, {args.duration:g} s at {args.rate:g} Hz; reference DOP853 rtol 1e-12: {ref.wall:.1f} s wall')
     print(f'{"rtol":>8} {"atol":>8} {"wall s":>8} {"x real time":>12} {"evals/tick":>11} {"max CoM err m":>14}')
+    best = None
     for rtol, atol in TOLERANCES:
         values = dict(base, **{'integrator.rtol': rtol, 'integrator.atol': atol})
         result = trajectory(values, inputs, duration_ns)
@@ -32,6 +41,26 @@ def main() -> None:
         ticks = len(result.positions)
         print(f'{rtol:8.0e} {atol:8.0e} {result.wall:8.3f} {args.duration / result.wall:12.1f} '
               f'{result.evaluations / ticks:11.1f} {err:14.3e}')
+        if err <= ACCURACY and (best is None or result.wall < best):
+            best = result.wall
+    if best is None:
+        print('no setting of the core within 0.1 mm')
+        return
+
+    print(f'\nscipy.integrate.solve_ivp on the same right-hand side, piece by piece, within {ACCURACY * 1e3:g} mm:')
+    print(f'{"method":>8} {"rtol":>8} {"wall s":>8} {"x real time":>12} {"evals/tick":>11} {"max CoM err m":>14} '
+          f'{"wall / core":>12}')
+    for method in ('RK45', 'DOP853'):
+        for rtol in SCIPY_RTOLS:
+            result = trajectory(base, inputs, duration_ns, integrator=scipy_integrator(method, rtol, rtol * 1e-2))
+            err = max_distance(result.positions, ref.positions)
+            if err <= ACCURACY:
+                ticks = len(result.positions)
+                print(f'{method:>8} {rtol:8.0e} {result.wall:8.3f} {args.duration / result.wall:12.1f} '
+                      f'{result.evaluations / ticks:11.1f} {err:14.3e} {result.wall / best:12.1f}')
+                break
+        else:
+            print(f'{method:>8}  not within {ACCURACY * 1e3:g} mm at rtol {SCIPY_RTOLS[-1]:g}')
 
 
 if __name__ == '__main__':

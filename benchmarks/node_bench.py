@@ -4,16 +4,24 @@
 
 Each figure runs the executable in a subprocess on a domain id of its own, with a subscriber in
 this process on every output (raw CDR, counted only):
+- the machine first: the longest gaps a bare busy loop sees between two reads of the clock (the
+  CPU taken away from the process), and the period error of a bare Python sleep loop at 100 Hz:
+  the floor under any timer figure below;
+- the baseline, benchmarks/empty_node.py: an rclpy node whose steady timer only publishes one
+  message per tick; its highest sustained rate and its CPU at 100 Hz, beside the node's (ratios);
 - the highest sustained rate_hz at real_time_factor 1 (achieved factor >= 0.99, overruns <= 1 %),
   from the node's own /diagnostics figures;
 - the timer period error |interval between tick starts - period|, p50 and p99, at 100 Hz and 1 kHz;
 - CPU time of the node process per simulated second at 100 Hz (from /proc);
-- latency from publishing a wind/speed message to the first load/wind output that shows it.
+- latency from publishing a wind/speed message to the first load/wind output that shows it, and
+  the share of messages in effect within one tick period;
+- the node's resident memory after 10 s and after an hour of sim time (as fast as possible).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import statistics
@@ -42,6 +50,33 @@ BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 _domain = iter(range(150, 200))
 
 
+def machine_gaps(seconds: float) -> tuple[int, float]:
+    """Return (gaps over 1 ms, the longest gap in ms) between clock reads of a busy loop."""
+    gaps, longest = 0, 0
+    end = time.monotonic_ns() + round(seconds * 1e9)
+    last = time.monotonic_ns()
+    while last < end:
+        now = time.monotonic_ns()
+        if now - last > 1_000_000:
+            gaps += 1
+            longest = max(longest, now - last)
+        last = now
+    return gaps, longest * 1e-6
+
+
+def sleep_loop_error(rate: float, seconds: float) -> tuple[float, float]:
+    """Return the period error p50, p99 (ms) of a bare loop sleeping to absolute deadlines."""
+    period = round(1e9 / rate)
+    intervals = []
+    start = last = time.monotonic_ns()
+    for n in range(1, round(seconds * rate) + 1):
+        time.sleep(max(0.0, (start + n * period - time.monotonic_ns()) * 1e-9))
+        now = time.monotonic_ns()
+        intervals.append(abs(now - last - period) * 1e-6)
+        last = now
+    return _pct(intervals, 0.5), _pct(intervals, 0.99)
+
+
 def node_command() -> list[str]:
     """Return the command that starts the executable (CRANE_SIM_EXECUTABLE overrides)."""
     exe = os.environ.get('CRANE_SIM_EXECUTABLE')
@@ -51,15 +86,16 @@ def node_command() -> list[str]:
 class Run:
     """The executable in a subprocess, and a probe node in this process on the same domain."""
 
-    def __init__(self, params: dict[str, Any]) -> None:
-        """Start the node with params and the probe; subscribe to every output and /diagnostics."""
+    def __init__(self, params: dict[str, Any], command: list[str] | None = None, *, outputs: bool = True) -> None:
+        """Start the node with params (or command) and the probe; subscribe to /diagnostics and
+        (outputs=True) to every output."""
         self.domain = next(_domain)
         env = {**os.environ, 'ROS_DOMAIN_ID': str(self.domain), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
         args = ['--ros-args']
         for k, v in params.items():
             args += ['-p', f'{k}:={str(v).lower() if isinstance(v, bool) else v}']
         self.proc = subprocess.Popen(
-            [*node_command(), *args], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
+            command or [*node_command(), *args], cwd=ROOT, env=env, stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
         )
         self.ctx = Context()
@@ -68,7 +104,7 @@ class Run:
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.probe)
         self.counts = {t.name: 0 for t in interface.OUTPUTS.values()}
-        for t in interface.OUTPUTS.values():
+        for t in interface.OUTPUTS.values() if outputs else ():
             self.probe.create_subscription(
                 message_class(t.msgtype), '/' + t.name, self._counter(t.name), RELIABLE, raw=True
             )
@@ -107,6 +143,13 @@ class Run:
                     return {kv.key: kv.value for kv in s.values}
         return {}
 
+    def rss_mb(self) -> float:
+        """Return the node process's resident memory, MB."""
+        for line in Path(f'/proc/{self.proc.pid}/status').read_text().splitlines():
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024
+        return math.nan
+
     def cpu_seconds(self) -> float:
         """Return the node process's user + system CPU time, s."""
         fields = Path(f'/proc/{self.proc.pid}/stat').read_text().rsplit(')', 1)[1].split()
@@ -125,11 +168,11 @@ class Run:
 
 
 @contextmanager
-def run(params: dict[str, Any]) -> Iterator[Run]:
-    """Yield a started run, with its first outputs received."""
-    r = Run(params)
+def run(params: dict[str, Any], *, outputs: bool = True) -> Iterator[Run]:
+    """Yield a started run, with its first diagnostics received (and outputs, if subscribed)."""
+    r = Run(params, outputs=outputs)
     try:
-        r.spin_until(lambda: r.counts['load/pose'] > 0)
+        r.spin_until((lambda: r.counts['load/pose'] > 0) if outputs else (lambda: len(r.diagnostics) > 0))
         yield r
     finally:
         r.close()
@@ -156,6 +199,41 @@ def period_error(rate: float, seconds: float) -> tuple[str, str]:
     return v['period error p50 (ms)'], v['period error p99 (ms)']
 
 
+def empty_node(rate: float, seconds: float) -> tuple[float, float]:
+    """Return (achieved rate / rate, CPU seconds per second) of benchmarks/empty_node.py at rate."""
+    r = Run({}, [sys.executable, str(ROOT / 'benchmarks' / 'empty_node.py'), str(rate)], outputs=False)
+    try:
+        got = [0.0]  # the last tick count received: counts ticks even if the probe misses messages
+        r.probe.create_subscription(
+            message_class('std_msgs/msg/Float64'), '/empty/tick',
+            lambda data: got.__setitem__(0, interface.deserialize(data, 'std_msgs/msg/Float64').data),
+            RELIABLE, raw=True,
+        )
+        r.spin_until(lambda: got[0] > 0)
+        r.spin_for(0.5)
+        n0, cpu0, t0 = got[0], r.cpu_seconds(), time.monotonic()
+        r.spin_for(seconds)
+        n1, cpu1, t1 = got[0], r.cpu_seconds(), time.monotonic()
+    finally:
+        r.close()
+    return (n1 - n0) / (t1 - t0) / rate, (cpu1 - cpu0) / (t1 - t0)
+
+
+def memory_over_sim_time(sim_seconds: float) -> tuple[float, float, float]:
+    """Return the node's RSS (MB) at 10 s and at sim_seconds of sim time, and the wall time, s."""
+    with run({'rate_hz': 100.0, 'real_time_factor': 0.0, 'publish_clock': True}) as r:
+        stamps = [0]
+        r.probe.create_subscription(
+            message_class('rosgraph_msgs/msg/Clock'), '/clock',
+            lambda data: stamps.__setitem__(0, _clock_ns(data)), BEST_EFFORT, raw=True,
+        )
+        start = time.monotonic()
+        r.spin_until(lambda: stamps[0] >= 10e9, timeout=600)
+        early = r.rss_mb()
+        r.spin_until(lambda: stamps[0] >= sim_seconds * 1e9, timeout=36000)
+        return early, r.rss_mb(), time.monotonic() - start
+
+
 def cpu_per_sim_second(seconds: float) -> float:
     """Return the node's CPU seconds per simulated second at 100 Hz, real time."""
     with run({'rate_hz': 100.0, 'publish_clock': True}) as r:
@@ -178,7 +256,9 @@ def _clock_ns(data: bytes) -> int:
 
 def latency(rate: float, trials: int) -> list[float]:
     """Return the wall times (ms) from a wind/speed message to the first load/wind showing it."""
-    with run({'rate_hz': rate}) as r:
+    # The probe takes only load/wind here: in Python it cannot take every output at 1 kHz without
+    # a backlog that would be counted as latency.
+    with run({'rate_hz': rate}, outputs=False) as r:
         seen: list[float] = []
         r.probe.create_subscription(
             message_class('geometry_msgs/msg/Vector3Stamped'), '/load/wind',
@@ -221,6 +301,24 @@ def main() -> None:
     print(f'crane_sim node figures ({os.cpu_count()} CPUs, Python {sys.version.split()[0]}, '
           f'{os.environ.get("RMW_IMPLEMENTATION", "default rmw")})')
 
+    gaps, longest = machine_gaps(seconds)
+    p50, p99 = sleep_loop_error(100.0, 2 * seconds)
+    print(f'\nthe machine: a busy loop lost the CPU {gaps} times for over 1 ms in {seconds:g} s, longest {longest:.1f} ms;')
+    print(f'  a bare Python sleep loop at 100 Hz: period error p50 {p50:.3f} ms, p99 {p99:.3f} ms')
+
+    print('\nbaseline: benchmarks/empty_node.py (an rclpy timer publishing one Float64 a tick):')
+    empty_best, empty_cpu = None, math.nan
+    for rate in (100.0, 500.0, 1000.0, 1500.0, 2000.0, 3000.0, 5000.0):
+        achieved, cpu = empty_node(rate, seconds)
+        if rate == 100.0:
+            empty_cpu = cpu
+        ok = achieved >= 0.99
+        empty_best = rate if ok else empty_best
+        print(f'  {rate:7g} Hz: achieved {achieved:.4f} of the rate, CPU {cpu * 100:.1f} % of a core'
+              f'{"" if ok else "  (not sustained)"}')
+        if achieved < 0.8:
+            break
+
     print('\nsustained rate (real_time_factor 1, every output subscribed):')
     print('  rate_hz  achieved_rtf  overruns/ticks  tick_ms')
     best = None
@@ -232,20 +330,30 @@ def main() -> None:
         if not ok and rtf < 0.8:
             break
     print(f'  highest sustained rate_hz: {best:g}' if best else '  none sustained')
+    if best and empty_best:
+        print(f'  against the empty node ({empty_best:g} Hz): {best / empty_best:.2f}')
 
     print('\ntimer period error |interval - period| (node-measured):')
     for rate in (100.0, 1000.0):
-        p50, p99 = period_error(rate, seconds)
+        p50, p99 = period_error(rate, max(seconds, 1000.0 / rate))
         print(f'  {rate:6g} Hz: p50 {p50} ms, p99 {p99} ms')
 
-    print(f'\nCPU per simulated second at 100 Hz: {cpu_per_sim_second(seconds):.3f} s')
+    cpu = cpu_per_sim_second(2 * seconds)
+    print(f'\nCPU per simulated second at 100 Hz: {cpu:.3f} s ({cpu * 100:.1f} % of a core; '
+          f'the empty node {empty_cpu * 100:.1f} %, ratio {cpu / empty_cpu:.2f})')
     print(f'as fast as possible at 100 Hz: real-time factor {as_fast_as_possible(seconds):.1f}')
 
     print('\nlatency wind/speed message -> load/wind output (wall, ms):')
     for rate in (100.0, 1000.0):
         ms = latency(rate, 20 if args.quick else 50)
+        within = sum(1 for m in ms if m <= 1e3 / rate) / len(ms)
         print(f'  {rate:6g} Hz: p50 {statistics.median(ms):.2f}, p99 {_pct(ms, 0.99):.2f}, '
-              f'max {max(ms):.2f} (tick period {1e3 / rate:g} ms)')
+              f'max {max(ms):.2f} (tick period {1e3 / rate:g} ms; {within:.0%} within one period)')
+
+    hour = 600.0 if args.quick else 3600.0
+    early, late, wall = memory_over_sim_time(hour)
+    print(f'\nmemory (RSS) at 100 Hz, as fast as possible, every output subscribed: {early:.1f} MB at 10 s, '
+          f'{late:.1f} MB at {hour:g} s of sim time (growth {late - early:+.1f} MB; {wall:.0f} s wall)')
 
 
 if __name__ == '__main__':

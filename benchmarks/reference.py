@@ -55,12 +55,24 @@ def load_scenario(name: str = 'paper-crane-cycle', *, rate: float, duration: flo
     return Scenario(values, _read_inputs([scenario.inputs_path()]), round(duration * 1e9))
 
 
-def dop853(f, t0, y0, t1, *, rtol, atol, first_step=None, max_steps=10000):
-    """Integrate one piece with scipy's DOP853 at rtol 1e-12, atol 1e-14 (the reference)."""
-    sol = solve_ivp(f, (t0, t1), y0, method='DOP853', rtol=1e-12, atol=1e-14)
-    if not sol.success:
-        raise RuntimeError(sol.message)
-    return sol.y[:, -1], StepStats(len(sol.t) - 1, 0, sol.nfev, t1 - t0)
+def scipy_integrator(method: str, rtol: float, atol: float) -> Integrator:
+    """Return an integrator of one piece by scipy's solve_ivp with this method and tolerances.
+
+    The core's own tolerances are ignored: the piece is integrated by solve_ivp from scratch (no
+    step size carried over between pieces), as a user of scipy would.
+    """
+
+    def integrate(f, t0, y0, t1, **_: Any):  # the core's rtol, atol, first_step, max_steps: unused
+        sol = solve_ivp(f, (t0, t1), y0, method=method, rtol=rtol, atol=atol)
+        if not sol.success:
+            raise RuntimeError(sol.message)
+        return sol.y[:, -1], StepStats(len(sol.t) - 1, 0, sol.nfev, t1 - t0)
+
+    return integrate  # type: ignore[return-value]
+
+
+dop853 = scipy_integrator('DOP853', 1e-12, 1e-14)
+"""The reference: DOP853 at rtol 1e-12, atol 1e-14."""
 
 
 def trajectory(

@@ -1,0 +1,36 @@
+"""Every benchmark in turn, each printing its table (prints, asserts nothing).
+
+    .venv/bin/python benchmarks/all.py [--quick]
+
+core_bench (the core's work-precision table beside scipy's solve_ivp), mujoco_bench (MuJoCo at
+equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
+node_bench (the node over DDS beside an empty rclpy node) and sweep_bench. --quick is passed to
+node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def main() -> int:
+    """Run the benchmarks; return the number that failed."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--quick', action='store_true', help='shorter node runs')
+    args = parser.parse_args()
+    runs = [['core_bench.py'], ['mujoco_bench.py'], ['node_bench.py', *(['--quick'] if args.quick else [])],
+            ['sweep_bench.py']]
+    failed = 0
+    for run in runs:
+        print(f'\n=== {" ".join(run)} ===', flush=True)
+        failed += subprocess.run([sys.executable, str(HERE / run[0]), *run[1:]], check=False).returncode != 0
+    return failed
+
+
+if __name__ == '__main__':
+    sys.exit(main())
