@@ -69,6 +69,8 @@ CATCH_UP = 10
 """Most ticks one wake-up of the loop runs to make up for a late one..."""
 CATCH_UP_S = 0.1
 """... or, if more, as many as fill this time, s: a stall up to this long costs no sim time."""
+LISTENERS_S = 0.05
+"""How often the loop looks up which outputs have subscribers, s of steady time (real time only)."""
 IDLE_S = 0.1
 """Longest sleep of the loop while paused, s (a resumption wakes it at once)."""
 SWITCH_INTERVAL_S = 0.0002
@@ -232,6 +234,8 @@ class CraneSimNode(Node):
             )
             for key, topic in interface.OUTPUTS.items()
         }
+        self._listened: list[tuple[str, Any]] = []
+        self._listened_at = -math.inf
         self._markers_publisher = (
             self.create_publisher(
                 convert.message_class(markers.TOPIC.msgtype), markers.TOPIC.name, _qos(markers.TOPIC.qos),
@@ -424,9 +428,15 @@ class CraneSimNode(Node):
         return False
 
     def _publish(self, snap: Snapshot) -> None:
-        for key, publisher in self._publishers_by_key.items():
-            if publisher.get_subscription_count():  # encoding is a good part of a tick's cost
-                publisher.publish(self._encoder.encode(snap, key))
+        # Only outputs someone takes are encoded. Who takes what is looked up again every
+        # LISTENERS_S of steady time in real time (a new subscriber waits that long at most for
+        # its first message), at every tick in lockstep.
+        now = self._now()
+        if self._lockstep or now - self._listened_at >= LISTENERS_S * 1e9:
+            self._listened = [(k, p) for k, p in self._publishers_by_key.items() if p.get_subscription_count()]
+            self._listened_at = now
+        for key, publisher in self._listened:
+            publisher.publish(self._encoder.encode(snap, key))
         if self._markers_publisher is not None and self._markers_period is not None:
             if markers.due(snap.time_ns, self._markers_last, self._markers_period):
                 self._markers_last = snap.time_ns

@@ -284,10 +284,10 @@ def test_as_fast_as_possible_outruns_real_time(ros_domain_id: int) -> None:
     import time
 
     with running({'real_time_factor': 0.0}, ros_domain_id) as h:
-        node = h.node
+        node = h.node  # its loop runs from the start: measure from a mark, not from t = 0
         node.diagnostic_statuses()
-        start = time.monotonic()
-        h.until(lambda: node.simulation.time_ns >= 2_000_000_000, timeout=20.0, what='2 s of sim time')
+        start, sim0 = time.monotonic(), node.simulation.time_ns
+        h.until(lambda: node.simulation.time_ns >= sim0 + 2_000_000_000, timeout=20.0, what='2 s of sim time')
         wall = time.monotonic() - start
         values = dict(status(h, 'integrator').values)
         assert values['mode'] == 'as fast as possible'
