@@ -48,6 +48,7 @@ from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.core.wind import TURBULENCE_CLASSES, Kaimal
 
 from ..ros.support import RELIABLE_WIND, ROOT, running
+from .support import snapshot_counts
 
 T = interface.TYPESTORE.types
 RATE_HZ = 1000.0
@@ -170,16 +171,6 @@ def node_params(steps_per_call: int) -> dict[str, object]:
     return params
 
 
-def _snapshot_counts(bag: Path) -> dict[str, int]:
-    """Return messages per topic of a recording's last flush snapshot (empty if none)."""
-    try:
-        text = (bag / 'metadata.yaml').read_text()
-        info = yaml.load(text, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))['rosbag2_bagfile_information']
-        return {x['topic_metadata']['name']: int(x['message_count']) for x in info['topics_with_message_count']}
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        return {}
-
-
 def _snapshot_custom(bag: Path) -> dict[str, str]:
     """Return the custom_data of a recording's last flush snapshot (empty if none)."""
     try:
@@ -287,7 +278,7 @@ def run_soak(
                     # Flow control: the recorder's reader keeps SUBSCRIPTION_DEPTH messages a topic.
                     def caught_up(n: int = (i + 1) * steps_per_call - LEAD_TICKS) -> bool:
                         nonlocal recorded
-                        recorded = min(_snapshot_counts(bag).get(t, 0) for t in OUTPUT_TOPICS)
+                        recorded = min(snapshot_counts(bag).get(t, 0) for t in OUTPUT_TOPICS)
                         return recorded >= n
 
                     waited = time.monotonic()
@@ -311,13 +302,13 @@ def run_soak(
             expected = {**dict.fromkeys(OUTPUT_TOPICS, ticks), **{INPUT_TOPICS[k]: n for k, n in sent.items()}}
 
             def flushed() -> bool:
-                got = _snapshot_counts(bag)
+                got = snapshot_counts(bag)
                 return all(got.get(t, 0) >= n for t, n in expected.items())
 
             try:
                 h.until(flushed, timeout=60.0 + duration_s / 30.0, what='the recorder to flush every message')
             except AssertionError as err:
-                got = _snapshot_counts(bag)
+                got = snapshot_counts(bag)
                 short = {t: (got.get(t, 0), n) for t, n in expected.items() if got.get(t, 0) < n}
                 msg = f'{err}: (recorded, sent) {short}'
                 raise AssertionError(msg) from None

@@ -23,12 +23,6 @@ from ..ros.support import ROOT, Harness
 
 T = interface.TYPESTORE.types
 DIAGNOSTICS = 'diagnostic_msgs/msg/DiagnosticArray'
-TOPIC = {
-    'wind_speed': '/wind/speed',
-    'wind_velocity': '/wind/velocity',
-    'joint_commands': '/joint_commands',
-    'commands': '/crane_wind_sim/commands',
-}
 STARTUP_S = 60.0
 """Time allowed for a subprocess node's first outputs (a cold numba cache compiles first)."""
 
@@ -75,20 +69,6 @@ def stamp_ns(msg: Any) -> int:
 
 
 # The node in-process --------------------------------------------------------------------------
-
-
-def send(h: Harness, key: str, msg: Any) -> None:
-    """Publish an input and spin until the node has received it."""
-    before = h.node.counts()[key].received
-    h.publish(TOPIC[key], msg)
-    h.until(lambda: h.node.counts()[key].received > before, what=f'the node to receive {key}')
-
-
-def step(h: Harness, n: int = 1) -> list[Any]:
-    """Call ~/step n times; return the responses."""
-    from std_srvs.srv import Trigger
-
-    return [h.call(Trigger, '/crane_wind_sim/step', Trigger.Request()) for _ in range(n)]
 
 
 def reset(h: Harness) -> Any:

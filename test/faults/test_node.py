@@ -21,21 +21,18 @@ from crane_wind_sim.core.simulation import ABSURD_WIND, MIN_TIP_HEIGHT
 from crane_wind_sim.ros import node as node_module
 from crane_wind_sim.ros.diagnostics import Level
 
-from ..ros.support import BEST_EFFORT, RELIABLE_WIND, all_finite, probing, running
+from ..ros.support import BEST_EFFORT, RELIABLE_WIND, TOPIC, all_finite, probing, running, send, step
 from .support import (
     DIAGNOSTICS,
     STARTUP_S,
-    TOPIC,
     commands,
     diagnostic_seen,
     joint_command,
     latest_statuses,
     node_process,
     reset,
-    send,
     stamp_ns,
     status,
-    step,
     wind_speed,
     wind_velocity,
 )

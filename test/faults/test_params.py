@@ -15,8 +15,7 @@ from rclpy.parameter import Parameter
 
 from crane_wind_sim.cli import main
 
-from ..ros.support import run_to_exit, running
-from .support import step
+from ..ros.support import run_to_exit, running, step
 
 LOCKSTEP = {'lockstep': True}
 

@@ -20,6 +20,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
 
 from crane_wind_sim import interface
 from crane_wind_sim.ros.convert import message_class
@@ -213,3 +214,25 @@ def numbers(obj: Any) -> Iterator[float]:
 def all_finite(raw: list[bytes], msgtype: str) -> bool:
     """Return whether every number of every raw message of msgtype is finite."""
     return all(math.isfinite(v) for data in raw for v in numbers(interface.deserialize(data, msgtype)))
+
+
+# Inputs and steps -----------------------------------------------------------------------
+
+TOPIC = {  # the node's input topics by interface.INPUTS key, in the root namespace
+    'wind_speed': '/wind/speed',
+    'wind_velocity': '/wind/velocity',
+    'joint_commands': '/joint_commands',
+    'commands': '/crane_wind_sim/commands',
+}
+
+
+def send(h: Harness, key: str, msg: Any) -> None:
+    """Publish an input and spin until the node has queued or counted it."""
+    before = h.node.counts()[key].received
+    h.publish(TOPIC[key], msg)
+    h.until(lambda: h.node.counts()[key].received > before, what=f'the node to receive {key}')
+
+
+def step(h: Harness, n: int = 1) -> list[Any]:
+    """Call ~/step n times; return the responses."""
+    return [h.call(Trigger, '/crane_wind_sim/step', Trigger.Request()) for _ in range(n)]

@@ -15,7 +15,7 @@ from crane_wind_sim.core import ParameterError, Simulation
 from crane_wind_sim.ros.diagnostics import Level
 from crane_wind_sim.ros.node import CraneSimNode
 
-from .support import RELIABLE_WIND, ROOT, Harness, all_finite, overrides, probing, running
+from .support import RELIABLE_WIND, ROOT, TOPIC, Harness, all_finite, overrides, probing, running, send, step
 
 T = interface.TYPESTORE.types
 DT_NS = 10_000_000
@@ -50,26 +50,6 @@ def commands(values: list[float]):
     """Return a ~/commands message."""
     layout = T['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)
     return T['std_msgs/msg/Float64MultiArray'](layout=layout, data=np.array(values, dtype=np.float64))
-
-
-TOPIC = {
-    'wind_speed': '/wind/speed',
-    'wind_velocity': '/wind/velocity',
-    'joint_commands': '/joint_commands',
-    'commands': '/crane_wind_sim/commands',
-}
-
-
-def send(h: Harness, key: str, msg: Any) -> None:
-    """Publish an input and spin until the node has queued or counted it."""
-    before = h.node.counts()[key].received
-    h.publish(TOPIC[key], msg)
-    h.until(lambda: h.node.counts()[key].received > before, what=f'the node to receive {key}')
-
-
-def step(h: Harness, n: int = 1) -> list[Any]:
-    """Call ~/step n times; return the responses."""
-    return [h.call(Trigger, '/crane_wind_sim/step', Trigger.Request()) for _ in range(n)]
 
 
 def listen_outputs(h: Harness) -> None:
