@@ -64,17 +64,20 @@ def machine_gaps(seconds: float) -> tuple[int, float]:
     return gaps, longest * 1e-6
 
 
-def sleep_loop_error(rate: float, seconds: float) -> tuple[float, float]:
-    """Return the period error p50, p99 (ms) of a bare loop sleeping to absolute deadlines."""
+def sleep_loop(rate: float, seconds: float) -> tuple[float, float, float]:
+    """Return the period error p50, p99 (ms) and the CPU share of a bare loop sleeping to absolute
+    deadlines and doing nothing else."""
     period = round(1e9 / rate)
     intervals = []
+    cpu0 = time.process_time()
     start = last = time.monotonic_ns()
     for n in range(1, round(seconds * rate) + 1):
         time.sleep(max(0.0, (start + n * period - time.monotonic_ns()) * 1e-9))
         now = time.monotonic_ns()
         intervals.append(abs(now - last - period) * 1e-6)
         last = now
-    return _pct(intervals, 0.5), _pct(intervals, 0.99)
+    cpu = (time.process_time() - cpu0) / ((last - start) * 1e-9)
+    return _pct(intervals, 0.5), _pct(intervals, 0.99), cpu
 
 
 def node_command() -> list[str]:
@@ -302,9 +305,10 @@ def main() -> None:
           f'{os.environ.get("RMW_IMPLEMENTATION", "default rmw")})')
 
     gaps, longest = machine_gaps(seconds)
-    p50, p99 = sleep_loop_error(100.0, 2 * seconds)
+    p50, p99, bare_cpu = sleep_loop(100.0, 2 * seconds)
     print(f'\nthe machine: a busy loop lost the CPU {gaps} times for over 1 ms in {seconds:g} s, longest {longest:.1f} ms;')
-    print(f'  a bare Python sleep loop at 100 Hz: period error p50 {p50:.3f} ms, p99 {p99:.3f} ms')
+    print(f'  a bare Python sleep loop at 100 Hz: period error p50 {p50:.3f} ms, p99 {p99:.3f} ms, '
+          f'CPU {bare_cpu * 100:.1f} % of a core doing nothing')
 
     print('\nbaseline: benchmarks/empty_node.py (an rclpy timer publishing one Float64 a tick):')
     empty_best, empty_cpu = None, math.nan
