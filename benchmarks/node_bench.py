@@ -257,8 +257,9 @@ def _clock_ns(data: bytes) -> int:
     return c.sec * 1_000_000_000 + c.nanosec
 
 
-def latency(rate: float, trials: int) -> list[float]:
-    """Return the wall times (ms) from a wind/speed message to the first load/wind showing it."""
+def latency(rate: float, trials: int) -> tuple[list[float], dict[str, str]]:
+    """Return the wall times (ms) from a wind/speed message to the first load/wind showing it,
+    and the node's integrator figures after them (its own 'input wait' from arrival to tick)."""
     # The probe takes only load/wind here: in Python it cannot take every output at 1 kHz without
     # a backlog that would be counted as latency.
     with run({'rate_hz': rate}, outputs=False) as r:
@@ -279,7 +280,9 @@ def latency(rate: float, trials: int) -> list[float]:
             pub.publish(interface.serialize(interface.TYPESTORE.types['std_msgs/msg/Float64'](data=value)))
             r.spin_until(lambda value=value: value in seen, timeout=5.0)
             out.append((time.perf_counter() - t0) * 1e3)
-    return out
+        r.diagnostics.clear()
+        r.spin_until(lambda: len(r.diagnostics) > 0)
+        return out, r.integrator()
 
 
 def as_fast_as_possible(seconds: float) -> float:
@@ -349,10 +352,12 @@ def main() -> None:
 
     print('\nlatency wind/speed message -> load/wind output (wall, ms):')
     for rate in (100.0, 1000.0):
-        ms = latency(rate, 20 if args.quick else 50)
+        ms, figures = latency(rate, 20 if args.quick else 50)
         within = sum(1 for m in ms if m <= 1e3 / rate) / len(ms)
         print(f'  {rate:6g} Hz: p50 {statistics.median(ms):.2f}, p99 {_pct(ms, 0.99):.2f}, '
               f'max {max(ms):.2f} (tick period {1e3 / rate:g} ms; {within:.0%} within one period)')
+        print(f'           in the node, arrival to the tick that applied it: p50 {figures["input wait p50 (ms)"]}, '
+              f'p99 {figures["input wait p99 (ms)"]}')
 
     hour = 600.0 if args.quick else 3600.0
     early, late, wall = memory_over_sim_time(hour)

@@ -145,6 +145,11 @@ class IntegratorReport(NamedTuple):
     failed_ticks: int
     error: str
     """The last tick's IntegrationError or non-finite output, '' if it succeeded."""
+    input_wait_p50: float | None = None
+    """Steady time from an input's arrival to the start of the tick that applied it, median over
+    the recent inputs, s (real time only)."""
+    input_wait_p99: float | None = None
+    """The same, 99th percentile, s."""
 
 
 class WindReport(NamedTuple):
@@ -199,6 +204,8 @@ def integrator_status(prefix: str, r: IntegratorReport) -> Status:
         ('tick lateness p50 (ms)', _ms(r.lateness_p50)),
         ('tick lateness p99 (ms)', _ms(r.lateness_p99)),
         ('late ticks (caught up)', str(r.late_ticks)),
+        ('input wait p50 (ms)', _ms(r.input_wait_p50)),
+        ('input wait p99 (ms)', _ms(r.input_wait_p99)),
         ('evaluations last tick', str(r.evaluations)),
         ('rejected steps last tick', str(r.rejected)),
         ('constraint error (m)', _f(r.constraint_error, '.3e')),

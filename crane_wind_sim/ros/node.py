@@ -59,7 +59,7 @@ from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
-from .schedule import Schedule
+from .schedule import Schedule, percentiles
 
 BATCH_S = 0.01
 """Longest run of ticks at a go when running as fast as possible, s."""
@@ -150,7 +150,10 @@ class CraneSimNode(Node):
         self._paused = False
         self._lock = threading.RLock()
         """Held by a tick, and by every callback that reads or changes what a tick uses."""
-        self._queue: deque[tuple[str, Any]] = deque(maxlen=QUEUE_SIZE)
+        self._queue: deque[tuple[str, Any, int]] = deque(maxlen=QUEUE_SIZE)
+        """(key, message, steady time it arrived, ns) in arrival order."""
+        self._input_waits: deque[int] = deque(maxlen=1000)
+        """Steady time from an input's arrival to the start of the tick that applied it, ns."""
         self._throttle = diagnostics.Throttle(round(LOG_PERIOD_S * 1e9))
 
         # Wind sources: 0 is wind/speed + wind/velocity, then the further anemometers.
@@ -291,6 +294,7 @@ class CraneSimNode(Node):
 
     def _on_message(self, key: str, msgtype: str, data: bytes) -> None:
         self._counters[key].received += 1
+        arrived = self._now()
         try:
             msg = interface.deserialize(data, msgtype)
         except InputError as exc:
@@ -300,7 +304,7 @@ class CraneSimNode(Node):
         with self._lock:
             if len(self._queue) == self._queue.maxlen:
                 self._counters[self._queue[0][0]].dropped += 1
-            self._queue.append((key, msg))
+            self._queue.append((key, msg, arrived))
 
     def _bad(self, key: str, text: str) -> None:
         counter = self._counters[key]
@@ -389,7 +393,8 @@ class CraneSimNode(Node):
         start = self._now()
         self._apply_pending()
         while self._queue:
-            key, msg = self._queue.popleft()
+            key, msg, arrived = self._queue.popleft()
+            self._input_waits.append(start - arrived)
             self._apply(key, msg)
         tip_speed = wind.horizontal_speed(self._sim.boom_tip_wind())
         if tip_speed != self._tip_speed:
@@ -564,6 +569,8 @@ class CraneSimNode(Node):
         timed = not self._lockstep and self._rtf > 0.0
         period_error = self._schedule.period_error() if timed else None
         lateness = self._schedule.lateness_percentiles() if timed else None
+        waits = list(self._input_waits)
+        input_wait = percentiles(waits) if timed and waits else None
         integrator = diagnostics.IntegratorReport(
             mode=self._mode(),
             requested_rtf=self._rtf,
@@ -579,6 +586,8 @@ class CraneSimNode(Node):
             lateness_p50=None if lateness is None else lateness[0] * 1e-9,
             lateness_p99=None if lateness is None else lateness[1] * 1e-9,
             late_ticks=self._schedule.late,
+            input_wait_p50=None if input_wait is None else input_wait[0] * 1e-9,
+            input_wait_p99=None if input_wait is None else input_wait[1] * 1e-9,
             evaluations=self._sim.last_tick.evaluations,
             rejected=self._sim.last_tick.rejected,
             constraint_error=None if self._last is None else self._last.constraint_error,

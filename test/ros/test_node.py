@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -273,6 +274,24 @@ def test_as_fast_as_possible_outruns_real_time(ros_domain_id: int) -> None:
         assert values['mode'] == 'as fast as possible'
         assert float(values['real_time_factor achieved']) > 1.5
         assert wall < 2.0 / 1.5
+
+
+def test_inputs_wait_at_most_about_a_period_for_their_tick(ros_domain_id: int) -> None:
+    """In real time an input waits for the next tick only: /diagnostics reports the wait from its
+    arrival to the start of the tick that applied it, and its median is under one period (10 ms).
+
+    The median, not the largest: this machine's CPU can be taken away for tens of ms.
+    """
+    with running({'real_time_factor': 1.0}, ros_domain_id) as h:
+        node = h.node
+        assert dict(status(h, 'integrator').values)['input wait p50 (ms)'] == 'n/a'  # none yet
+        for i in range(20):
+            send(h, 'wind_speed', wind_speed(3.0 + i % 2))
+            time.sleep(0.0037 * (i % 5))  # arrive at varying phases of the tick
+        h.until(lambda: len(node._queue) == 0, what='the inputs to be applied')
+        values = dict(status(h, 'integrator').values)
+        p50, p99 = float(values['input wait p50 (ms)']), float(values['input wait p99 (ms)'])
+        assert 0.0 <= p50 <= 10.0 and p50 <= p99, values
 
 
 def test_real_time_factor_change_applies_to_the_loop(ros_domain_id: int) -> None:
