@@ -7,8 +7,9 @@ call in lockstep) applies the pending parameter changes, then every queued input
 core once by the fixed dt = 1/rate_hz, and publishes the outputs' CDR bytes, stamped in sim time.
 
 Timing. The ticks run in a thread of their own (loop.py), not on an executor timer: the
-executor's thread serves messages, services, parameters and diagnostics, and one lock keeps a
-tick and those callbacks apart. real_time_factor > 0: a tick every dt / real_time_factor on the
+executor's thread serves messages, services, parameters and diagnostics. One lock keeps a tick
+and those callbacks apart; messages only take a second one, held for a moment around the input
+queue, so they are queued at once even while ticks run. real_time_factor > 0: a tick every dt / real_time_factor on the
 steady clock, one per wake-up as a rule; a late wake-up makes up the ticks due, a loop that
 cannot keep up gives ticks up and reports them as overruns (schedule.py). real_time_factor = 0
 (as fast as possible): ticks for up to BATCH_S of steady time at a go, then the lock is let go
@@ -150,6 +151,9 @@ class CraneSimNode(Node):
         self._paused = False
         self._lock = threading.RLock()
         """Held by a tick, and by every callback that reads or changes what a tick uses."""
+        self._inbox = threading.Lock()
+        """Held briefly around the input queue and the topics' counts, never over a tick: a
+        message is queued at once even while a tick (or a run of them) is going on."""
         self._queue: deque[tuple[str, Any, int]] = deque(maxlen=QUEUE_SIZE)
         """(key, message, steady time it arrived, ns) in arrival order."""
         self._input_waits: deque[int] = deque(maxlen=1000)
@@ -279,7 +283,8 @@ class CraneSimNode(Node):
 
     def counts(self) -> dict[str, Counts]:
         """Return what each input topic received, keyed as INPUTS ('anemometer:<i>' for the rest)."""
-        return {key: c.counts() for key, c in self._counters.items()}
+        with self._inbox:
+            return {key: c.counts() for key, c in self._counters.items()}
 
     # Inputs ------------------------------------------------------------------------------
 
@@ -293,22 +298,24 @@ class CraneSimNode(Node):
             self.get_logger().warning(f'{text}{more}')
 
     def _on_message(self, key: str, msgtype: str, data: bytes) -> None:
-        self._counters[key].received += 1
         arrived = self._now()
         try:
             msg = interface.deserialize(data, msgtype)
         except InputError as exc:
-            with self._lock:
-                self._bad(key, str(exc))
+            with self._inbox:
+                self._counters[key].received += 1
+            self._bad(key, str(exc))
             return
-        with self._lock:
+        with self._inbox:
+            self._counters[key].received += 1
             if len(self._queue) == self._queue.maxlen:
                 self._counters[self._queue[0][0]].dropped += 1
             self._queue.append((key, msg, arrived))
 
     def _bad(self, key: str, text: str) -> None:
         counter = self._counters[key]
-        counter.fail(text)
+        with self._inbox:
+            counter.fail(text)
         self._log(f'{key}:bad', f'{counter.topic}: bad message ignored: {text}')
 
     def _apply(self, key: str, msg: Any) -> None:
@@ -325,7 +332,8 @@ class CraneSimNode(Node):
             return
         counter = self._counters[key]
         for text in warnings:
-            counter.clamp(text)
+            with self._inbox:
+                counter.clamp(text)
             self._log(f'{key}:clamped', f'{counter.topic}: {text}')
 
     def _apply_wind(self, key: str, msg: Any) -> None:
@@ -392,8 +400,9 @@ class CraneSimNode(Node):
         """Apply pending parameters and queued inputs, step the core once, publish; return success."""
         start = self._now()
         self._apply_pending()
-        while self._queue:
-            key, msg, arrived = self._queue.popleft()
+        with self._inbox:
+            queued, self._queue = self._queue, deque(maxlen=QUEUE_SIZE)
+        for key, msg, arrived in queued:
             self._input_waits.append(start - arrived)
             self._apply(key, msg)
         tip_speed = wind.horizontal_speed(self._sim.boom_tip_wind())
@@ -523,7 +532,8 @@ class CraneSimNode(Node):
     def _reset(self, response: Trigger.Response) -> Trigger.Response:
         self._apply_pending()
         self._sim.reset()
-        self._queue.clear()
+        with self._inbox:
+            self._queue.clear()
         self._winds.reset()
         self._tip_gust.reset()
         self._tip_speed = None
@@ -616,7 +626,8 @@ class CraneSimNode(Node):
         )
         if mark:
             for c in self._counters.values():
-                c.mark()
+                with self._inbox:
+                    c.mark()
             self._overruns_mark = self._schedule.overruns
             self._report_steady = now
             self._report_sim = sim_now
