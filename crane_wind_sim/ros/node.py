@@ -498,7 +498,8 @@ class CraneSimNode(Node):
             return False
         with self._lock:
             self._fail(f'internal error in the loop: {type(exc).__name__}: {exc}')
-        self.get_logger().error(''.join(traceback.format_exception(exc)).rstrip())
+        if self._throttle.ready('loop:traceback', self._now()) is not None:  # at most once a second
+            self.get_logger().error(''.join(traceback.format_exception(exc)).rstrip())
         return True
 
     # Services ----------------------------------------------------------------------------

@@ -294,6 +294,34 @@ def test_inputs_wait_at_most_about_a_period_for_their_tick(ros_domain_id: int) -
         assert 0.0 <= p50 <= 10.0 and p50 <= p99, values
 
 
+def test_a_fault_in_the_loop_is_reported_and_the_loop_goes_on(ros_domain_id: int) -> None:
+    """An unexpected exception in a real-time tick (a bug, not the core's errors) does not end the
+    loop's thread: it is counted as a failed tick, named on /diagnostics (ERROR), and once the
+    fault is gone ticks go on and the status is OK again."""
+    with running({'real_time_factor': 1.0}, ros_domain_id) as h:
+        node = h.node
+        h.until(lambda: node.ticks >= 2, what='ticks')
+        tick = node._tick
+        broken = [True]
+
+        def faulty() -> bool:
+            if broken[0]:
+                raise RuntimeError('a bug in a tick')
+            return tick()
+
+        node._tick = faulty
+        h.until(lambda: node._failed >= 2, what='failed ticks')  # called again after the pause
+        s = status(h, 'integrator')
+        assert s.level == Level.ERROR
+        assert s.message == 'internal error in the loop: RuntimeError: a bug in a tick; holding the last good state'
+        assert node._loop.running
+        before = node.ticks
+        broken[0] = False
+        h.until(lambda: node.ticks >= before + 3, what='ticks after the fault')
+        s = status(h, 'integrator')  # WARN at most: the faults' pauses cost ticks (overruns)
+        assert s.level != Level.ERROR and 'internal error' not in s.message, s.message
+
+
 def test_real_time_factor_change_applies_to_the_loop(ros_domain_id: int) -> None:
     """Setting real_time_factor at run time changes the tick period at the next tick."""
     with running({'real_time_factor': 1.0}, ros_domain_id) as h:
