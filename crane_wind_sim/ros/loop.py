@@ -43,7 +43,9 @@ class Loop:
         """
         self._run_due = run_due
         self._on_error = on_error
-        self._wake = threading.Event()
+        self._bell = threading.Lock()
+        """Locked while no wake-up is pending: the loop waits by acquiring it, wake() releases it."""
+        self._bell.acquire()
         self._stopping = False
         self._thread = threading.Thread(target=self._run, name=name, daemon=True)
 
@@ -53,12 +55,15 @@ class Loop:
 
     def wake(self) -> None:
         """Call run_due now rather than at the time it asked for."""
-        self._wake.set()
+        try:
+            self._bell.release()
+        except RuntimeError:
+            pass  # a wake-up is pending already
 
     def stop(self, timeout: float = 5.0) -> bool:
         """Stop the thread after the call in progress; return whether it ended within timeout s."""
         self._stopping = True
-        self._wake.set()
+        self.wake()
         if self._thread.ident is None:
             return True
         if self._thread is not threading.current_thread():
@@ -71,10 +76,7 @@ class Loop:
         return self._thread.is_alive()
 
     def _run(self) -> None:
-        while True:
-            self._wake.clear()  # before the look at _stopping: a stop() from now on is seen
-            if self._stopping:
-                return
+        while not self._stopping:  # a stop() after this look wakes the wait below at once
             try:
                 when = self._run_due(time.monotonic_ns())
             except Exception as exc:  # a fault in a tick must not end the node's loop silently
@@ -85,4 +87,4 @@ class Loop:
                 continue
             wait = (when - time.monotonic_ns()) * 1e-9
             if wait > 0.0:
-                self._wake.wait(wait)
+                self._bell.acquire(timeout=wait)  # True: woken, the wake-up taken
