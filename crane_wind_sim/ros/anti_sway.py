@@ -43,25 +43,22 @@ from __future__ import annotations
 
 import bisect
 import math
-import sys
 from collections import OrderedDict
 from functools import partial
 from typing import Any, NamedTuple
 
 import numpy as np
-import rclpy
 from geometry_msgs.msg import PointStamped, PoseStamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 
 from .. import interface
 from ..control import swing_frequency, zv_impulses, zvd_impulses
 from ..core import JOINT_NAMES, InputError, ParameterError
+from .executable import run_node
 
 NODE_NAME = 'anti_sway'
 OPERATOR_TOPIC = 'operator/joint_commands'
@@ -419,26 +416,7 @@ _DESCRIPTIONS = {
 
 def main(args: list[str] | None = None) -> int:
     """Run the controller until Ctrl-C or SIGTERM; return the exit code (2 on bad parameters)."""
-    argv = sys.argv if args is None else args
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
-    try:
-        try:
-            node = AntiSwayNode()
-        except (ParameterError, InvalidParameterTypeException) as exc:
-            print(f'{NODE_NAME}: error: {" ".join(str(exc).split())}', file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        try:
-            executor.spin()
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(NODE_NAME, AntiSwayNode, (ParameterError, InvalidParameterTypeException), args)
 
 
 if __name__ == '__main__':

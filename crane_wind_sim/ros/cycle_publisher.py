@@ -34,25 +34,22 @@ tests that feed the simulator in lockstep (crane_wind_sim.testing).
 from __future__ import annotations
 
 import math
-import sys
 from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from .. import interface
 from ..control import PAPER_CYCLE, RAMP_S, Move, cycle_velocities
 from ..core import JOINT_NAMES, ParameterError
+from .executable import run_node
 
 NODE_NAME = 'cycle_publisher'
 TOPIC = 'joint_commands'
@@ -303,29 +300,11 @@ def main(args: list[str] | None = None) -> int:
     Returns:
         0 after the cycle or a clean stop, 2 on invalid parameters.
     """
-    argv = sys.argv if args is None else args
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
-    try:
-        try:
-            node = CyclePublisher()
-        except (ParameterError, InvalidParameterTypeException) as exc:
-            print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
-            return 2
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        try:
-            while rclpy.ok() and not node.done:
-                executor.spin_once(timeout_sec=0.1)
-            if node.done:
-                node.wait_acknowledged(2.0)  # the final zeros reach the subscribers before the exit
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(
+        NODE_NAME, CyclePublisher, (ParameterError, InvalidParameterTypeException), args,
+        done=lambda node: node.done,
+        finish=lambda node: node.wait_acknowledged(2.0),  # the final zeros reach the subscribers first
+    )
 
 
 if __name__ == '__main__':

@@ -19,21 +19,18 @@ wind_spec makes offline, serialized.
 
 from __future__ import annotations
 
-import sys
 from typing import Any
 
-import rclpy
 from geometry_msgs.msg import Vector3Stamped
 from rcl_interfaces.msg import ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64
 
 from .. import interface
 from ..core import InputError, ParameterError
 from ..wind_spec import WindSpec, messages, parse_wind_spec
+from .executable import run_node
 
 NODE_NAME = 'wind_publisher'
 DEFAULT_SOURCE = 'constant:speed=0'
@@ -95,24 +92,7 @@ class WindPublisher(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the node until Ctrl-C or SIGTERM; return the exit code (2 on a bad source)."""
-    argv = sys.argv if args is None else args
-    rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
-    try:
-        try:
-            node = WindPublisher()
-        except (ParameterError, InputError) as exc:
-            print(f'{NODE_NAME}: error: {exc}', file=sys.stderr)
-            return 2
-        try:
-            rclpy.spin(node)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(NODE_NAME, WindPublisher, (ParameterError, InputError), args)
 
 
 if __name__ == '__main__':
