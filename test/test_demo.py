@@ -23,14 +23,19 @@ def command() -> list[str]:
 
 @pytest.mark.slow
 def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
-    """Node, player, cycle publisher and recorder over DDS: a validated bag, plots and logs (about a minute).
+    """Node, player, cycle publisher and recorder over DDS: a validated bag, plots and logs (about 100 s).
 
     The run's own verdict (exit 0, or 1 if validate found an error above the demo's 5 %) depends
     on how busy the machine was; what cannot depend on it is checked here: the bag holds the whole
     cycle and the wind, and its joints and load path re-simulate within 1 %.
+
+    At half real time (--rate 0.5): validate places a live bag's commands by when the recorder
+    received them, and this virtual machine takes a process's CPU away for up to tens of ms
+    (benchmarks/node_bench.py measures it), which at full speed moves a command by up to five
+    ticks in a bad run (load path 1-2 % off) and at half speed by half as many.
     """
     out = tmp_path / 'out'
-    result = subprocess.run([*command(), 'demo', '--out', str(out)], capture_output=True, text=True,
+    result = subprocess.run([*command(), 'demo', '--rate', '0.5', '--out', str(out)], capture_output=True, text=True,
                             timeout=900, check=False, stdin=subprocess.DEVNULL)
     assert result.returncode in (0, 1), result.stderr[-4000:]
     assert f'validate {out / NAME}' in result.stdout
