@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
@@ -24,6 +23,7 @@ from std_srvs.srv import Trigger
 
 from crane_wind_sim import interface
 from crane_wind_sim.ros.convert import message_class
+from crane_wind_sim.ros.launch import wait_for
 from crane_wind_sim.ros.node import CraneSimNode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -55,16 +55,6 @@ def ros_args(params: Mapping[str, Any]) -> list[str]:
         text = str(value).lower() if isinstance(value, bool) else repr(value) if isinstance(value, str) else str(value)
         out += ['-p', f'{name}:={text}']
     return out
-
-
-def wait_for(condition: Callable[[], bool], spin: Callable[[], None], *, timeout: float, what: str) -> None:
-    """Call spin until condition holds; fail after timeout seconds, naming what was awaited."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            msg = f'timed out after {timeout:g} s waiting for {what}'
-            raise AssertionError(msg)
-        spin()
 
 
 class Harness:

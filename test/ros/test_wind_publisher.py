@@ -6,8 +6,7 @@ import os
 import signal
 import subprocess
 import sys
-import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
@@ -23,20 +22,12 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from crane_wind_sim.core import ParameterError
+from crane_wind_sim.ros.launch import wait_for
 from crane_wind_sim.ros.wind_publisher import WindPublisher
 from crane_wind_sim.wind_spec import parse_wind_spec
 
 BEST_EFFORT = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
 S = 1_000_000_000
-
-
-def _until(condition: Callable[[], bool], spin: Callable[[], None], *, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            msg = f'timed out after {timeout:g} s waiting for {what}'
-            raise AssertionError(msg)
-        spin()
 
 
 @contextmanager
@@ -77,7 +68,7 @@ def test_publishes_the_source_in_wall_time() -> None:
     with _graph(spec) as (pub, probe, executor):
         velocities = _listen(probe, Vector3Stamped, '/wind/velocity')
         speeds = _listen(probe, Float64, '/wind/speed')
-        _until(lambda: len(velocities) >= 10 and len(speeds) >= 10, lambda: executor.spin_once(timeout_sec=0.05),
+        wait_for(lambda: len(velocities) >= 10 and len(speeds) >= 10, lambda: executor.spin_once(timeout_sec=0.05),
                timeout=15.0, what='10 wind messages of each kind')
     source = parse_wind_spec(spec)
     for m in velocities:
@@ -104,7 +95,7 @@ def test_publishes_the_source_in_sim_time() -> None:
             clock.publish(Clock(clock=rclpy.time.Time(nanoseconds=t).to_msg()))
             executor.spin_once(timeout_sec=0.02)
 
-        _until(lambda: sum(_ns(m.header.stamp) > 0 for m in velocities) >= 5, tick, timeout=15.0,
+        wait_for(lambda: sum(_ns(m.header.stamp) > 0 for m in velocities) >= 5, tick, timeout=15.0,
                what='5 wind messages in sim time')
     source = parse_wind_spec(spec)
     stamped = [m for m in velocities if _ns(m.header.stamp) > 0]
@@ -141,7 +132,7 @@ def test_executable_publishes_and_stops_on_sigint() -> None:
     executor.add_node(probe)
     try:
         speeds = _listen(probe, Float64, '/wind/speed')
-        _until(lambda: len(speeds) >= 3, lambda: executor.spin_once(timeout_sec=0.1), timeout=30.0,
+        wait_for(lambda: len(speeds) >= 3, lambda: executor.spin_once(timeout_sec=0.1), timeout=30.0,
                what='wind/speed from the executable')
         assert {m.data for m in speeds} == {7.5}
     finally:
