@@ -10,10 +10,14 @@ from pathlib import Path
 
 import pytest
 
+from crane_wind_sim.ros.launch import DOMAIN_IDS_ENV, domain_ids
+
 # Set before any test imports rclpy, so no DDS participant of the suite leaves this machine.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
-DOMAIN_IDS = range(1, 101)
+# CRANE_SIM_DOMAIN_IDS=FIRST-LAST moves the suite to other ids, so that two runs on one machine
+# (two checkouts, or a run beside the demo) do not cross-talk.
+DOMAIN_IDS = domain_ids() if os.environ.get(DOMAIN_IDS_ENV) else range(1, 101)
 _handed_out = itertools.count()
 
 
