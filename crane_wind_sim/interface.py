@@ -13,7 +13,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from .bag.typestore import jazzy_typestore
 
-from .core import JOINT_NAMES, InputError, Simulation, Snapshot
+from .core import JOINT_NAMES, Applied, InputError, Simulation, Snapshot
 from .core.rotation import quat_to_matrix
 
 TYPESTORE = jazzy_typestore()
@@ -27,7 +27,8 @@ class Topic(NamedTuple):
     """Name relative to the node's namespace ('~/' for the node's private names)."""
     msgtype: str
     qos: str
-    """'sensor' (best effort, depth 5), 'command' (reliable, depth 10) or 'output' (reliable, depth 10)."""
+    """'sensor' (best effort, depth 5), 'command' (reliable, depth 10), 'output' (reliable, depth
+    10) or 'applied' (reliable, transient local, depth APPLIED_DEPTH)."""
 
 
 INPUTS: dict[str, Topic] = {
@@ -48,6 +49,23 @@ OUTPUTS: dict[str, Topic] = {
     'wind_force': Topic('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output'),
     'effective_area': Topic('load/effective_area', 'std_msgs/msg/Float64', 'output'),
 }
+
+APPLIED: dict[str, Topic] = {
+    'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied'),
+    'wind': Topic('~/applied/wind', 'geometry_msgs/msg/Vector3Stamped', 'applied'),
+    'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied'),
+}
+"""What the node applied, sent at each tick at which it changes, stamped with that tick's start.
+
+``joint_commands``: per joint the velocity command (after clamping and the dead-man timeout; 0
+while none acts) or the position target, the other NaN (core.Applied). ``wind``: the wind the
+physics takes, after the fusion of anemometers and the stale policy, before the height profile.
+``parameters``: at the first tick every parameter (``new_parameters``), then at each tick that
+takes a runtime change the changed ones (``changed_parameters``). Transient local, so that a
+recorder that joins late still receives the history from the first tick."""
+
+APPLIED_DEPTH = 1000
+"""History kept for late subscribers of the APPLIED topics (changes, not ticks)."""
 
 
 def resolve(name: str, *, namespace: str = '/', node: str = 'crane_wind_sim') -> str:
@@ -162,6 +180,103 @@ def output_messages(
         'wind_force': _T['geometry_msgs/msg/WrenchStamped'](header=head, wrench=_wrench(snap.wind_force)),
         'effective_area': _T['std_msgs/msg/Float64'](data=float(snap.effective_area)),
     }
+
+
+# What the node applied -------------------------------------------------------------------
+
+
+def applied_messages(applied: Applied, time_ns: int, *, frame_id: str = 'world') -> tuple[Any, Any]:
+    """Return the APPLIED joint_commands and wind messages of what a tick starting at time_ns takes."""
+    joints = _T['sensor_msgs/msg/JointState'](
+        header=_header(time_ns, ''),
+        name=list(JOINT_NAMES),
+        position=np.array(applied.position, dtype=np.float64),
+        velocity=np.array(applied.velocity, dtype=np.float64),
+        effort=np.array([], dtype=np.float64),
+    )
+    wind = _T['geometry_msgs/msg/Vector3Stamped'](header=_header(time_ns, frame_id), vector=_vector3(applied.wind))
+    return joints, wind
+
+
+def applied_joints(msg: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Return (velocity, position) in joint order from an APPLIED joint_commands message.
+
+    Raises:
+        InputError: It does not name each joint once with one velocity and one position.
+    """
+    names = list(msg.name)
+    if sorted(names) != sorted(JOINT_NAMES) or len(msg.position) != len(names) or len(msg.velocity) != len(names):
+        text = (
+            f'applied joint_commands must name {", ".join(JOINT_NAMES)} once each with a position and'
+            f' a velocity, got names {names!r}, {len(msg.position)} positions, {len(msg.velocity)} velocities'
+        )
+        raise InputError(text)
+    order = [names.index(j) for j in JOINT_NAMES]
+    return tuple(float(msg.velocity[i]) for i in order), tuple(float(msg.position[i]) for i in order)
+
+
+_PARAMETER_TYPES = {'bool': 1, 'integer': 2, 'double': 3, 'string': 4, 'double_array': 8, 'string_array': 9}
+_PARAMETER_FIELDS = {
+    1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
+    6: 'bool_array_value', 7: 'integer_array_value', 8: 'double_array_value', 9: 'string_array_value',
+}
+
+
+def _parameter_value(kind: str, value: Any) -> Any:
+    code = _PARAMETER_TYPES[kind]
+    fields: dict[str, Any] = {
+        'bool_value': False, 'integer_value': 0, 'double_value': 0.0, 'string_value': '',
+        'byte_array_value': np.array([], dtype=np.uint8), 'bool_array_value': np.array([], dtype=np.bool_),
+        'integer_array_value': np.array([], dtype=np.int64),
+        'double_array_value': np.array([], dtype=np.float64), 'string_array_value': [],
+    }
+    field = _PARAMETER_FIELDS[code]
+    if kind == 'double_array':
+        fields[field] = np.array(value, dtype=np.float64)
+    elif kind == 'string_array':
+        fields[field] = [str(v) for v in value]
+    else:
+        fields[field] = value
+    return _T['rcl_interfaces/msg/ParameterValue'](type=code, **fields)
+
+
+def parameter_event(
+    time_ns: int, node: str, values: dict[str, tuple[str, Any]], *, first: bool
+) -> Any:
+    """Return an APPLIED parameters message (rcl_interfaces/ParameterEvent) stamped in sim time.
+
+    Args:
+        time_ns: Start of the tick that first takes the values, sim time.
+        node: The node's fully qualified name.
+        values: Name -> (kind as in config.ParamSpec, value).
+        first: Every parameter at the first tick (new_parameters), else changes (changed_parameters).
+    """
+    params = [
+        _T['rcl_interfaces/msg/Parameter'](name=name, value=_parameter_value(kind, value))
+        for name, (kind, value) in values.items()
+    ]
+    stamp = _T['builtin_interfaces/msg/Time'](sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000)
+    return _T['rcl_interfaces/msg/ParameterEvent'](
+        stamp=stamp, node=node, new_parameters=params if first else [],
+        changed_parameters=[] if first else params, deleted_parameters=[],
+    )
+
+
+def parameter_values(msg: Any) -> dict[str, Any]:
+    """Return name -> value (arrays as lists) of a ParameterEvent's new and changed parameters.
+
+    Raises:
+        InputError: A parameter of a type the simulator has none of (unset, byte array).
+    """
+    out: dict[str, Any] = {}
+    for p in [*msg.new_parameters, *msg.changed_parameters]:
+        field = _PARAMETER_FIELDS.get(int(p.value.type))
+        if field is None:
+            text = f'parameter {p.name!r} has type {int(p.value.type)}, which no simulator parameter has'
+            raise InputError(text)
+        value = getattr(p.value, field)
+        out[p.name] = [v.item() if hasattr(v, 'item') else v for v in value] if field.endswith('array_value') else value
+    return out
 
 
 def serialize(msg: Any) -> bytes:

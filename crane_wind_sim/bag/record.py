@@ -1,8 +1,8 @@
 """Record topics to a rosbag2 bag: what ``crane-wind-sim record`` runs (rclpy, no ros2cli).
 
 What is recorded:
-    The selected topics (default: the simulator node's inputs and outputs, plus ``/clock`` and
-    ``/diagnostics``), each from the moment a publisher of it appears in the ROS graph (polled
+    The selected topics (default: the simulator node's inputs, outputs and applied inputs, plus
+    ``/clock``, ``/diagnostics`` and ``/parameter_events``), each from the moment a publisher of it appears in the ROS graph (polled
     every :data:`DISCOVERY_PERIOD_S`); a topic with no publisher is never subscribed, so that
     its QoS and type can be taken from the publishers. Messages are taken as raw CDR and stored
     unchanged. Types come from the graph and must be ROS 2 Jazzy types (rosbags' Jazzy store);
@@ -14,7 +14,8 @@ Metadata:
     subscribed, one profile per publisher (history ``unknown`` and depth 0: DDS does not announce
     them, and ``ros2 bag record`` stores the same). The recorder subscribes reliable only if
     every publisher is reliable, transient-local only if every one is, keep-last
-    :data:`SUBSCRIPTION_DEPTH`. The simulator node's parameters are fetched from its parameter
+    :data:`SUBSCRIPTION_DEPTH` (transient local: the history the node keeps of its applied
+    inputs, interface.APPLIED_DEPTH). The simulator node's parameters are fetched from its parameter
     services once it appears and stored as a parameter file in custom_data
     (:data:`~crane_wind_sim.bag.keys.PARAMS_KEY`), so ``validate`` can re-simulate the bag.
 
@@ -60,7 +61,7 @@ from rclpy.validate_node_name import validate_node_name
 from rosgraph_msgs.msg import Clock
 
 from .. import __version__, config
-from ..interface import INPUTS, OUTPUTS, resolve
+from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
@@ -80,8 +81,8 @@ DISCOVERY_PERIOD_S = 0.1
 """How often the graph is polled for new publishers, s."""
 SUBSCRIPTION_DEPTH = 100
 """Keep-last depth of the recorder's subscriptions."""
-EXTRA_TOPICS = ('/clock', '/diagnostics')
-"""Recorded by default besides the node's inputs and outputs, if published."""
+EXTRA_TOPICS = ('/clock', '/diagnostics', '/parameter_events')
+"""Recorded by default besides the node's inputs, outputs and applied inputs, if published."""
 NOT_WITH_ALL = ('/rosout', '/parameter_events')
 """Left out of ``all_topics`` recordings (ROS's own logging and parameter traffic)."""
 NODE_NAME = 'crane_wind_sim_recorder'
@@ -120,9 +121,11 @@ class RecordSummary(NamedTuple):
 
 
 def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> list[str]:
-    """Return the topics recorded by default: the node's inputs and outputs, /clock, /diagnostics."""
+    """Return the topics recorded by default: the node's inputs, outputs and applied inputs (what
+    validate replays exactly), /clock, /diagnostics and /parameter_events."""
     names = [resolve(t.name, namespace=namespace, node=node) for t in INPUTS.values()]
     names += [resolve(t.name, namespace=namespace, node=node) for t in OUTPUTS.values()]
+    names += [resolve(t.name, namespace=namespace, node=node) for t in APPLIED.values()]
     return names + [x for x in EXTRA_TOPICS if x not in names]
 
 
@@ -158,7 +161,7 @@ def subscription_qos(profiles: list[QoSProfile]) -> QoSProfile:
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
     )
     return QoSProfile(
-        depth=SUBSCRIPTION_DEPTH,
+        depth=max(SUBSCRIPTION_DEPTH, APPLIED_DEPTH) if latched else SUBSCRIPTION_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

@@ -1,45 +1,53 @@
 """Validate the simulator against a bag: what ``crane-wind-sim validate`` runs.
 
-The bag's inputs (``wind/speed``, ``wind/velocity``, ``joint_commands``, ``~/commands``) are
-fed to a fresh simulation with the parameters recorded in the bag (custom_data
-:data:`~crane_wind_sim.bag.keys.PARAMS_KEY`, then ``params`` files and ``overrides`` on top),
-and its outputs are compared with the bag's recorded ones: ``load/pose`` (or a reference pose
-topic), ``rope/tension`` and ``joint_states``.
+A fresh simulation re-runs the bag's inputs, and its outputs are compared with the bag's recorded
+ones: ``load/pose`` (or a reference pose topic), ``rope/tension`` and ``joint_states``.
+``compare_runs`` compares two recorded runs on the same scales instead (``validate A --against B``).
 
-When inputs take effect (the time base):
-    ``log``: the log times are sim times (bags of ``simulate``, or recorded with
-    ``--use-sim-time``): an input logged at ``t`` is applied before the first tick that starts at
-    or after ``t``, as the offline simulator and the node apply it.
-    ``receive``: the log times are receive times (bags recorded from the live node) while the
-    outputs are stamped in sim time. The node applies what it received before a tick at that
-    tick and publishes the tick's outputs after it, so an input received at ``r`` is applied at
-    the tick of the first output received after ``r``: at that output's stamp minus one tick.
-    (An input that reaches the node while a tick is computing is applied one tick later than
-    this.) Then, if the bag has the node's ``load/wind`` and ``wind.profile`` is ``none``, each
-    wind input is moved to the tick at which ``load/wind`` first shows its value, at most
-    :data:`MAX_WIND_SHIFT_TICKS` later: the node's own report of when the wind took effect,
-    which removes that ambiguity for wind (commands keep it); a wind input no tick shows was
-    overridden in its tick by the next one and goes with it. Inputs received after the last
-    output are left out. Reference samples are placed by interpolating stamp against receive
-    time.
+How the inputs are replayed (the time base):
+    ``applied`` (exact): the bag has the node's ``~/applied/joint_commands``, ``~/applied/wind``
+    and ``~/applied/parameters`` from its first tick on (``record`` takes them by default; they
+    are transient local, so a recorder that joins late still gets them). Each says what the node
+    fed the physics from the tick its stamp names on: the commands after clamping and the
+    dead-man timeout, the wind after the fusion of anemometers and the stale policy, the
+    parameters at the first tick and each runtime change. The replay starts from the parameters
+    of the first tick and feeds the same numbers at the same ticks through the same
+    ``Simulation.step``, so it reproduces the live run to the last bit, whatever the machine's
+    load was, at any rate, real time or as fast as possible.
+    ``log`` (exact for bags of ``simulate``): the log times are sim times: an input logged at
+    ``t`` is applied before the first tick that starts at or after ``t``, as the offline
+    simulator and the node apply it. Bags of ``simulate`` replay exactly this way.
+    ``receive`` (approximate): the log times are receive times (a live bag without the applied
+    topics). An input received at ``r`` is applied at the tick of the first output received
+    after ``r``: at that output's stamp minus one tick. (An input that reaches the node while a
+    tick is computing is applied one tick later than this.) Then, if the bag has the node's
+    ``load/wind`` and ``wind.profile`` is ``none``, each wind input is moved to the tick at
+    which ``load/wind`` first shows its value, at most :data:`MAX_WIND_SHIFT_TICKS` later; a
+    wind input no tick shows was overridden in its tick by the next one and goes with it.
+    Inputs received after the last output are left out. Reference samples are placed by
+    interpolating stamp against receive time.
     ``bag start``: no simulator outputs in the bag (a measured experiment with a reference): sim
     time 0 is the bag's first message; everything is placed at its log time minus that.
-    ``auto`` (default): ``log`` for bags of ``simulate`` and bags recorded in sim time, and for
-    bags whose output log times equal their stamps; else ``receive``; ``bag start`` without
-    outputs. The re-simulation starts from the parameters' initial state at sim time 0, so a
-    live recording must have started before the node received its first input.
+    ``auto`` (default): ``applied`` when the bag has the applied topics from the first tick;
+    ``log`` for bags of ``simulate``, bags recorded in sim time and bags whose output log times
+    equal their stamps; else ``receive``; ``bag start`` without outputs. The re-simulation starts
+    from the parameters' initial state at sim time 0.
 
-What is compared, and the pass test:
-    ``position`` (m): |p_sim - p_rec| of the load's centre of mass; scale: the largest
-    peak-to-peak range of the recorded x, y, z, at least 1 mm. ``orientation`` (rad): the
-    angle of the rotation between the simulated and recorded orientations; scale: the largest
-    recorded rotation from the first recorded orientation, at least 0.01 rad. ``tension`` (N):
-    |F_sim - F_rec| of the rope force; scale: the largest recorded |F|. ``joint <name>`` (m or
-    rad): |q_sim - q_rec|; scale: the peak-to-peak range of the recorded position, at least
-    0.01. Recorded samples are compared with the simulation at their stamps (exact ticks);
-    reference samples with the simulation interpolated linearly between ticks. For each
-    quantity the RMS and the maximum error are reported; the bag passes if every quantity's
-    maximum error is at most ``tolerance_pct`` percent of its scale.
+What is compared, on which scale, and the pass test:
+    ``position`` (m): |p_sim - p_rec| of the load's centre of mass. Scale: the swing, the largest
+    peak-to-peak range of the recorded load's x, y, z relative to the boom tip (the recorded
+    ``crane/boom_tip``, else the re-simulated tip), at least 1 mm: the load's motion on its rope,
+    not its travel with the slew. ``orientation`` (deg): the angle of the rotation between the
+    simulated and recorded orientations. Scale: the largest recorded rotation from the first
+    recorded orientation, at least 1 deg. ``tension`` (N): |F_sim - F_rec| of the rope force.
+    Scale: the load's weight m g. ``joint <name>`` (m or rad): |q_sim - q_rec|. Scale: the
+    peak-to-peak range of the recorded position, at least 0.01. Recorded samples are compared
+    with the simulation at their stamps (exact ticks); reference samples with the simulation
+    interpolated linearly between ticks. For each quantity the RMS and the maximum error are
+    reported; a quantity passes if its maximum error is within its limit: the absolute tolerance
+    given for it (``Tolerances``), else ``percent`` of its scale. The defaults (1 %) reject a
+    5 cm shift of the pose on a 1.3 m swing and a 2 deg twist (any rotation is at most 180 deg).
+    An exact replay is *reproduced* if every maximum error is within :data:`EXACT_LIMITS`.
 
 The percentage variation of X (the paper's Fig. 10):
     dX(t) = 100 (X_sim(t) - X_rec(t)) / X_rec(t), X the world x of the load's centre of mass,
@@ -58,9 +66,20 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from .. import config
-from ..core import JOINT_NAMES, InputError, ParameterError, Simulation
+from ..core import JOINT_NAMES, Applied, InputError, ParameterError, Simulation
+from ..core.crane import boom_tip
 from ..core.rotation import quat_to_bryant
-from ..interface import OUTPUTS, apply_input, input_key, input_topics, resolve
+from ..core.simulation import check_applied
+from ..interface import (
+    APPLIED,
+    OUTPUTS,
+    applied_joints,
+    apply_input,
+    input_key,
+    input_topics,
+    parameter_values,
+    resolve,
+)
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .reader import bag_info, read_messages
@@ -73,9 +92,11 @@ DEFAULT_TOLERANCE_PCT = 1.0
 FIG10_FLOOR = 0.01
 """dX is left out where |X_rec| is below this fraction of the largest |X_rec|."""
 POSITION_FLOOR_M = 0.001
-ANGLE_FLOOR_RAD = 0.01
+ANGLE_FLOOR_DEG = 1.0
 JOINT_FLOOR = 0.01
-TIME_BASES = ('auto', 'log', 'receive', 'bag start')
+EXACT_LIMITS = {'position': 1e-9, 'orientation': 1e-7, 'tension': 1e-6, 'joint': 1e-9}
+"""Largest errors of a reproduced exact replay: m, deg, N, m or rad."""
+TIME_BASES = ('auto', 'applied', 'log', 'receive', 'bag start')
 MAX_WIND_SHIFT_TICKS = 50
 """How far a wind input of a live bag may be moved to where the recorded load/wind shows it."""
 REFERENCE_TYPES = (
@@ -86,6 +107,34 @@ REFERENCE_TYPES = (
     'nav_msgs/msg/Odometry',
 )
 _S = 1_000_000_000
+
+
+class Tolerances(NamedTuple):
+    """The pass limits: a percentage of each quantity's scale, or absolute limits instead."""
+
+    percent: float = DEFAULT_TOLERANCE_PCT
+    position_m: float | None = None
+    angle_deg: float | None = None
+    tension_n: float | None = None
+
+    def check(self) -> Tolerances:
+        """Return self if every limit is a finite non-negative number.
+
+        Raises:
+            BagError: A limit is negative, NaN or infinite (the message names it).
+        """
+        for name, value in self._asdict().items():
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                msg = f'tolerance {name} must be a finite non-negative number, got {value!r}'
+                raise BagError(msg)
+        return self
+
+    def limit(self, kind: str, scale: float, unit: str) -> tuple[float, str]:
+        """Return the largest error a quantity of a kind may have, and how it was chosen."""
+        absolute = {'position': self.position_m, 'orientation': self.angle_deg, 'tension': self.tension_n}.get(kind)
+        if absolute is not None:
+            return absolute, f'{absolute:g} {unit} (absolute)'
+        return self.percent / 100.0 * scale, f'{self.percent:g} % of the scale'
 
 
 class Quantity(NamedTuple):
@@ -99,11 +148,24 @@ class Quantity(NamedTuple):
     scale: float
     scale_is: str
     """What the scale is, in words."""
+    limit: float
+    """The largest maximum error that passes."""
+    limit_is: str
 
     @property
     def percent(self) -> float:
         """Return the maximum error in percent of the scale."""
         return 100.0 * self.max / self.scale
+
+    @property
+    def passed(self) -> bool:
+        """Tell whether the maximum error is within the limit."""
+        return self.max <= self.limit
+
+    @property
+    def kind(self) -> str:
+        """Return 'position', 'orientation', 'tension' or 'joint'."""
+        return self.name.split()[0]
 
 
 class Variation(NamedTuple):
@@ -146,11 +208,26 @@ class Report(NamedTuple):
     compared): how well the inputs were placed in time; None without load/wind."""
     aligned: int = 0
     """Wind inputs moved to the tick at which the recorded load/wind shows them."""
+    exact_inputs: bool = False
+    """The inputs were replayed exactly as the run took them (applied topics, or a simulate bag)."""
+    why_approximate: str = ''
+    """Why an approximate time base was taken, if a reason is known."""
+    parameter_changes: int = 0
+    """Runtime parameter changes replayed at their ticks."""
+    against: Path | None = None
+    """compare_runs: the run compared with (the golden bag)."""
 
     @property
     def passed(self) -> bool:
-        """Tell whether every quantity is within the tolerance."""
-        return all(q.percent <= self.tolerance_pct for q in self.quantities)
+        """Tell whether every quantity is within its limit."""
+        return all(q.passed for q in self.quantities)
+
+    @property
+    def reproduced(self) -> bool:
+        """Tell whether an exact replay gave the recorded run (every error within EXACT_LIMITS)."""
+        return self.exact_inputs and bool(self.quantities) and all(
+            q.max <= EXACT_LIMITS[q.kind] for q in self.quantities
+        )
 
 
 class _Series(NamedTuple):
@@ -172,6 +249,36 @@ class _Run(NamedTuple):
     joints: np.ndarray
     bryant: np.ndarray
     wind: np.ndarray
+    tip: np.ndarray
+
+
+class _Recorded(NamedTuple):
+    """What a bag holds for validation."""
+
+    inputs: list[tuple[int, str, Any]]
+    """(log time, INPUTS key, message) of the interface's input topics."""
+    series: dict[str, _Series]
+    applied: dict[str, list[tuple[int, Any]]]
+    """APPLIED key -> (stamp, value) in stamp order: (velocity, position), a wind vector, or
+    (first, name -> value) for parameters."""
+    reference_frames: list[tuple[int, str]]
+    """(log time, frame_id) of each reference sample."""
+
+
+class _Plan(NamedTuple):
+    """How to replay: the parameters at sim time 0 and the inputs placed in sim time."""
+
+    base: str
+    values: dict[str, Any]
+    where: str
+    inputs: list[tuple[int, str, Any]]
+    """Interface inputs (sim time, key, message), for the approximate and log time bases."""
+    applied: dict[str, list[tuple[int, Any]]]
+    """The applied stream, for the applied time base."""
+    skipped: int
+    aligned: int
+    exact: bool
+    why_approximate: str
 
 
 def _stamp(msg: Any) -> int:
@@ -192,13 +299,28 @@ def _pose_of(msgtype: str, msg: Any) -> tuple[list[float], list[float] | None]:
     return [p.x, p.y, p.z], [q.w, q.x, q.y, q.z]
 
 
-def _parameters(
-    bag: Path,
-    custom: dict[str, str],
-    params: Sequence[Path],
-    overrides: Sequence[str],
+def _resolve_values(bag: Path, files_text: Sequence[tuple[str, str]], params: Sequence[Path],
+                    overrides: Sequence[str]) -> dict[str, Any]:
+    """Return config.resolve over parameter files given as text (what, text), then params, overrides."""
+    with tempfile.TemporaryDirectory() as tmp:
+        files: list[Path] = []
+        for i, (what, text) in enumerate(files_text):
+            path = Path(tmp) / f'recorded{i}.yaml'
+            path.write_text(text, encoding='utf-8')
+            try:
+                config.read_param_file(path)
+            except ParameterError as err:
+                problem = str(err).removeprefix(f'{path}: ')
+                msg = f'{bag}: {what}: {problem}'
+                raise BagError(msg) from None
+            files.append(path)
+        return config.resolve([*files, *params], overrides)
+
+
+def _recorded_parameters(
+    bag: Path, custom: dict[str, str], params: Sequence[Path], overrides: Sequence[str]
 ) -> tuple[dict[str, Any], str]:
-    """Return the parameter values to re-simulate with, and where they came from."""
+    """Return the parameter values recorded in custom_data (then params, overrides) and whence."""
     recorded = custom.get(PARAMS_KEY)
     if recorded is None and not params:
         msg = (
@@ -206,35 +328,155 @@ def _parameters(
             ' give them with --params FILE'
         )
         raise BagError(msg)
-    where = []
-    with tempfile.TemporaryDirectory() as tmp:
-        files: list[Path] = []
-        if recorded is not None:
-            path = Path(tmp) / 'recorded.yaml'
-            path.write_text(recorded, encoding='utf-8')
-            try:
-                config.read_param_file(path)
-            except ParameterError as err:
-                problem = str(err).removeprefix(f'{path}: ')
-                msg = f'{bag}: recorded parameters (custom_data {PARAMS_KEY!r}): {problem}'
-                raise BagError(msg) from None
-            files.append(path)
-            where.append('recorded in the bag')
-        files += list(params)
-        where += [str(p) for p in params]
-        values = config.resolve(files, overrides)
+    texts = [] if recorded is None else [(f'recorded parameters (custom_data {PARAMS_KEY!r})', recorded)]
+    values = _resolve_values(bag, texts, params, overrides)
+    where = (['recorded in the bag'] if recorded is not None else []) + [str(p) for p in params]
     if overrides:
         where.append(f'{len(overrides)} override(s)')
-    if values.get('anemometers.topics'):
-        msg = (
-            f'{bag}: the run fused further anemometers (anemometers.topics); validate'
-            ' re-simulates wind/speed and wind/velocity only'
-        )
-        raise BagError(msg)
     return values, ', '.join(where)
 
 
-def _time_base(choice: str, custom: dict[str, str], outputs: _Series | None) -> str:
+def _first_tick_parameters(
+    bag: Path, first: dict[str, Any], params: Sequence[Path], overrides: Sequence[str]
+) -> tuple[dict[str, Any], str]:
+    """Return the parameters the node sent at its first tick (then params, overrides) and whence."""
+    text = config.dump_param_file({k: v for k, v in first.items() if k in config.SPECS})
+    values = _resolve_values(bag, [('~/applied/parameters at the first tick', text)], params, overrides)
+    where = ['applied at the first tick (~/applied/parameters)'] + [str(p) for p in params]
+    if overrides:
+        where.append(f'{len(overrides)} override(s)')
+    return values, ', '.join(where)
+
+
+# Reading ------------------------------------------------------------------------------------
+
+
+def _topics(namespace: str) -> dict[str, str]:
+    """Return the OUTPUTS keys compared, by absolute topic name (and 'boom_tip', 'wind')."""
+    return {resolve(OUTPUTS[k].name, namespace=namespace): k
+            for k in ('pose', 'tension', 'joint_states', 'wind', 'boom_tip')}
+
+
+def _read(
+    bag: Path,
+    *,
+    namespace: str,
+    reference: str | None = None,
+    reference_type: str | None = None,
+) -> _Recorded:
+    """Read the inputs, the applied stream and the recorded series of a bag."""
+    outputs = _topics(namespace)
+    applied_topics = {resolve(t.name, namespace=namespace, node=config.NODE_NAME): k for k, t in APPLIED.items()}
+    topics = dict(input_topics(namespace=namespace))
+    topics.update({t: OUTPUTS[k].msgtype for t, k in outputs.items()})
+    topics.update({t: APPLIED[k].msgtype for t, k in applied_topics.items()})
+    if reference is not None and reference_type is not None:
+        topics[reference] = reference_type
+    inputs: list[tuple[int, str, Any]] = []
+    rows: dict[str, list[tuple[int, int, list[float]]]] = {
+        'pose': [], 'tension': [], 'joints': [], 'reference': [], 'wind': [], 'boom_tip': [],
+    }
+    applied: dict[str, list[tuple[int, Any]]] = {k: [] for k in APPLIED}
+    frames: list[tuple[int, str]] = []
+    for m in read_messages(bag, topics=topics):
+        key = outputs.get(m.topic)
+        if m.topic == reference:
+            frames.append((m.time_ns, m.msg.header.frame_id))
+            position, orientation = _pose_of(m.msgtype, m.msg)
+            rows['reference'].append((m.time_ns, m.time_ns, position + (orientation or [])))
+        elif key == 'pose':
+            position, orientation = _pose_of(m.msgtype, m.msg)
+            rows['pose'].append((_stamp(m.msg), m.time_ns, position + (orientation or [])))
+        elif key == 'tension':
+            f = m.msg.wrench.force
+            rows['tension'].append((_stamp(m.msg), m.time_ns, [f.x, f.y, f.z]))
+        elif key == 'joint_states':
+            rows['joints'].append((_stamp(m.msg), m.time_ns, _joint_positions(bag, m)))
+        elif key == 'wind':
+            v = m.msg.vector
+            rows['wind'].append((_stamp(m.msg), m.time_ns, [v.x, v.y, v.z]))
+        elif key == 'boom_tip':
+            p = m.msg.point
+            rows['boom_tip'].append((_stamp(m.msg), m.time_ns, [p.x, p.y, p.z]))
+        elif m.topic in applied_topics:
+            kind = applied_topics[m.topic]
+            applied[kind].append(_applied_item(bag, m, kind))
+        else:
+            key = input_key(m.topic, namespace=namespace)
+            if key is not None:
+                inputs.append((m.time_ns, key, m.msg))
+    series = {}
+    for name, r in rows.items():
+        if r:
+            series[name] = _Series(
+                np.array([x[0] for x in r], dtype=np.int64),
+                np.array([x[1] for x in r], dtype=np.int64),
+                np.array([x[2] for x in r], dtype=float),
+            )
+    for items in applied.values():
+        items.sort(key=lambda x: x[0])  # stable: the order of arrival within a stamp
+    return _Recorded(inputs, series, applied, frames)
+
+
+def _applied_item(bag: Path, m: Any, kind: str) -> tuple[int, Any]:
+    """Return (stamp, value) of an applied message, checked as the physics would take it."""
+    try:
+        if kind == 'parameters':
+            stamp = int(m.msg.stamp.sec) * _S + int(m.msg.stamp.nanosec)
+            return stamp, (bool(len(m.msg.new_parameters)), parameter_values(m.msg))
+        if kind == 'joint_commands':
+            value: Any = applied_joints(m.msg)
+            check_applied(Applied(*value, (0.0, 0.0, 0.0)))
+        else:
+            v = m.msg.vector
+            value = (float(v.x), float(v.y), float(v.z))
+            check_applied(Applied((0.0,) * 4, (math.nan,) * 4, value))
+    except InputError as exc:
+        msg = f'{bag}: {m.topic} at {m.time_ns} ns: {exc}'
+        raise BagError(msg) from None
+    return _stamp(m.msg), value
+
+
+def _frame(bag: Path, topic: str, frame: str, frame_id: str, time_ns: int) -> None:
+    if frame not in ('', frame_id):
+        msg_ = (
+            f'{bag}: reference {topic!r} at {time_ns} ns is in frame {frame!r}, not the'
+            f' simulation frame {frame_id!r}'
+        )
+        raise BagError(msg_)
+
+
+def _joint_positions(bag: Path, m: Any) -> list[float]:
+    names = list(m.msg.name)
+    positions = list(m.msg.position)
+    try:
+        return [float(positions[names.index(j)]) for j in JOINT_NAMES]
+    except (ValueError, IndexError):
+        msg = (
+            f'{bag}: topic {m.topic!r} at {m.time_ns} ns: joint_states lacks a position of one'
+            f' of {", ".join(JOINT_NAMES)} (names {names!r})'
+        )
+        raise BagError(msg) from None
+
+
+# Planning the replay ----------------------------------------------------------------------
+
+
+def _applied_gap(applied: dict[str, list[tuple[int, Any]]]) -> str:
+    """Return why the applied stream cannot be replayed exactly ('' if it can)."""
+    if not any(applied.values()):
+        return 'no ~/applied/* topics in the bag'
+    for kind, items in applied.items():
+        name = APPLIED[kind].name
+        if not items:
+            return f'no {name} in the bag'
+        first = items[0]
+        if first[0] != 0 or (kind == 'parameters' and not first[1][0]):
+            return f'{name} starts at {first[0] * 1e-9:.9g} s, not at the first tick (recorded late?)'
+    return ''
+
+
+def _time_base(choice: str, custom: dict[str, str], outputs: _Series | None, gap: str) -> str:
     if choice not in TIME_BASES:
         msg = f'time base {choice!r} is not one of {", ".join(TIME_BASES)}'
         raise BagError(msg)
@@ -242,6 +484,8 @@ def _time_base(choice: str, custom: dict[str, str], outputs: _Series | None) -> 
         return choice
     if outputs is None:
         return 'bag start'
+    if not gap:
+        return 'applied'
     if custom.get(LOG_TIME_KEY) == 'sim' or custom.get(SOURCE_KEY) == 'offline simulate':
         return 'log'
     if np.array_equal(outputs.time_ns, outputs.log_ns):
@@ -256,8 +500,7 @@ class _Clock:
         self.base = base
         self._start = start_ns
         self._dt = dt_ns
-        if base == 'receive':
-            assert outputs is not None
+        if base in ('receive', 'applied') and outputs is not None:
             self._recv = outputs.log_ns
             self._stamps = outputs.time_ns
 
@@ -284,122 +527,63 @@ class _Clock:
         )
 
 
-def _read(
+def _plan(
     bag: Path,
+    info: Any,
+    recorded: _Recorded,
     *,
-    namespace: str,
-    reference: str | None,
-    reference_type: str | None,
-    frame_id: str,
-) -> tuple[list[tuple[int, str, Any]], dict[str, _Series]]:
-    """Read the inputs (log time, INPUTS key, message) and the recorded series of a bag."""
-    pose_topic = resolve(OUTPUTS['pose'].name, namespace=namespace)
-    tension_topic = resolve(OUTPUTS['tension'].name, namespace=namespace)
-    joints_topic = resolve(OUTPUTS['joint_states'].name, namespace=namespace)
-    wind_topic = resolve(OUTPUTS['wind'].name, namespace=namespace)
-    topics = dict(input_topics(namespace=namespace))
-    topics[wind_topic] = OUTPUTS['wind'].msgtype
-    topics[pose_topic] = OUTPUTS['pose'].msgtype
-    topics[tension_topic] = OUTPUTS['tension'].msgtype
-    topics[joints_topic] = OUTPUTS['joint_states'].msgtype
-    if reference is not None:
-        assert reference_type is not None
-        topics[reference] = reference_type
-    inputs: list[tuple[int, str, Any]] = []
-    rows: dict[str, list[tuple[int, int, list[float]]]] = {
-        'pose': [], 'tension': [], 'joints': [], 'reference': [], 'wind': [],
-    }
-    for m in read_messages(bag, topics=topics):
-        if m.topic == reference:
-            _frame(bag, m.topic, m.msg, frame_id, m.time_ns)
-            position, orientation = _pose_of(m.msgtype, m.msg)
-            rows['reference'].append((m.time_ns, m.time_ns, position + (orientation or [])))
-        elif m.topic == pose_topic:
-            position, orientation = _pose_of(m.msgtype, m.msg)
-            assert orientation is not None
-            rows['pose'].append((_stamp(m.msg), m.time_ns, position + orientation))
-        elif m.topic == tension_topic:
-            f = m.msg.wrench.force
-            rows['tension'].append((_stamp(m.msg), m.time_ns, [f.x, f.y, f.z]))
-        elif m.topic == joints_topic:
-            rows['joints'].append((_stamp(m.msg), m.time_ns, _joint_positions(bag, m)))
-        elif m.topic == wind_topic:
-            v = m.msg.vector
-            rows['wind'].append((_stamp(m.msg), m.time_ns, [v.x, v.y, v.z]))
-        else:
-            key = input_key(m.topic, namespace=namespace)
-            assert key is not None
-            inputs.append((m.time_ns, key, m.msg))
-    series = {}
-    for name, r in rows.items():
-        if r:
-            series[name] = _Series(
-                np.array([x[0] for x in r], dtype=np.int64),
-                np.array([x[1] for x in r], dtype=np.int64),
-                np.array([x[2] for x in r], dtype=float),
-            )
-    return inputs, series
-
-
-def _frame(bag: Path, topic: str, msg: Any, frame_id: str, time_ns: int) -> None:
-    frame = msg.header.frame_id
-    if frame not in ('', frame_id):
-        msg_ = (
-            f'{bag}: reference {topic!r} at {time_ns} ns is in frame {frame!r}, not the'
-            f' simulation frame {frame_id!r}'
-        )
-        raise BagError(msg_)
-
-
-def _joint_positions(bag: Path, m: Any) -> list[float]:
-    names = list(m.msg.name)
-    positions = list(m.msg.position)
-    try:
-        return [float(positions[names.index(j)]) for j in JOINT_NAMES]
-    except (ValueError, IndexError):
+    choice: str,
+    params: Sequence[Path],
+    overrides: Sequence[str],
+    align_wind: bool,
+) -> tuple[_Plan, _Clock]:
+    """Choose the time base and place every input on the sim time axis."""
+    series = recorded.series
+    outputs = next((series[k] for k in ('pose', 'joints', 'tension') if k in series), None)
+    gap = _applied_gap(recorded.applied)
+    base = _time_base(choice, info.custom_data, outputs, gap)
+    if base == 'applied' and gap:
+        msg = f'{bag}: time base applied: {gap}'
+        raise BagError(msg)
+    if base in ('log', 'receive', 'applied') and outputs is None:
+        msg = f'{bag}: time base {base!r} needs simulator outputs in the bag'
+        raise BagError(msg)
+    if outputs is not None and np.any(np.diff(outputs.time_ns) < 0):
+        i = int(np.argmax(np.diff(outputs.time_ns) < 0))
         msg = (
-            f'{bag}: topic {m.topic!r} at {m.time_ns} ns: joint_states lacks a position of one'
-            f' of {", ".join(JOINT_NAMES)} (names {names!r})'
+            f'{bag}: output stamps go back from {outputs.time_ns[i] * 1e-9:.9g} s to'
+            f' {outputs.time_ns[i + 1] * 1e-9:.9g} s (a ~/reset?): validate one run per bag'
         )
-        raise BagError(msg) from None
-
-
-def _resimulate(
-    values: dict[str, Any],
-    inputs: list[tuple[int, str, Any]],
-    *,
-    duration_ns: int,
-) -> tuple[_Run, int]:
-    """Run the simulation over the inputs (sorted by time); return the run and invalid inputs."""
-    sim = Simulation(config.to_sim_params(values))
-    interface_mode = values['command_interface']
-    frame_id = values['frame_id']
-    rows: list[Any] = []
-    invalid = 0
-    k = 0
-    while sim.time_ns < duration_ns:
-        while k < len(inputs) and inputs[k][0] <= sim.time_ns:
-            try:
-                apply_input(
-                    sim, inputs[k][1], inputs[k][2],
-                    command_interface=interface_mode, frame_id=frame_id,
-                )
-            except InputError:
-                invalid += 1  # the node ignores it too
-            k += 1
-        s = sim.step()
-        rows.append((s.time_ns, s.position, s.orientation, s.rope_force, s.joint_positions,
-                     s.bryant_angles, s.wind))
-    run = _Run(
-        np.array([r[0] for r in rows], dtype=np.int64),
-        np.array([r[1] for r in rows], dtype=float),
-        np.array([r[2] for r in rows], dtype=float),
-        np.array([r[3] for r in rows], dtype=float),
-        np.array([r[4] for r in rows], dtype=float),
-        np.array([r[5] for r in rows], dtype=float),
-        np.array([r[6] for r in rows], dtype=float),
-    )
-    return run, invalid
+        raise BagError(msg)
+    if base == 'applied':
+        values, where = _first_tick_parameters(bag, recorded.applied['parameters'][0][1][1], params, overrides)
+    else:
+        values, where = _recorded_parameters(bag, info.custom_data, params, overrides)
+        if values.get('anemometers.topics'):
+            msg = (
+                f'{bag}: the run fused further anemometers (anemometers.topics); without the'
+                ' ~/applied/* topics validate re-simulates wind/speed and wind/velocity only'
+            )
+            raise BagError(msg)
+    dt_ns = config.to_sim_params(values).integrator.dt_ns
+    clock = _Clock(base, outputs=outputs, start_ns=info.start_ns, dt_ns=dt_ns)
+    exact = base == 'applied' or (base == 'log' and info.custom_data.get(SOURCE_KEY) == 'offline simulate')
+    why = '' if exact else gap if base in ('receive', 'log') else ''
+    if base == 'applied':
+        return _Plan(base, values, where, [], recorded.applied, 0, 0, True, ''), clock
+    inputs = []
+    skipped = 0
+    for log_ns, key, msg_ in recorded.inputs:
+        t = clock.input_time(log_ns)
+        if t is None or t < 0:
+            skipped += 1
+            continue
+        inputs.append((t, key, msg_))
+    aligned = 0
+    if base == 'receive' and align_wind and 'wind' in series:
+        inputs, aligned = _align_wind(inputs, series['wind'], values, dt_ns=dt_ns)
+    inputs.sort(key=lambda x: x[0])
+    return _Plan(base, values, where, inputs, {}, skipped, aligned, exact, why), clock
 
 
 def _align_wind(
@@ -444,10 +628,104 @@ def _align_wind(
     return [(f, key, msg) for (_, key, msg), f in zip(inputs, found, strict=True)], moved
 
 
-def _at_ticks(bag: Path, topic: str, run: _Run, stamps: np.ndarray, dt_ns: int) -> np.ndarray:
-    """Return the run's row of each stamp, which must be a tick of the run."""
-    rows = stamps // dt_ns - 1
-    bad = (stamps % dt_ns != 0) | (rows < 0) | (rows >= len(run.time_ns))
+# Re-simulating ----------------------------------------------------------------------------
+
+
+class _Rows:
+    """The snapshots of a re-simulation, collected into a _Run."""
+
+    def __init__(self) -> None:
+        self.rows: list[tuple] = []
+
+    def add(self, s: Any) -> None:
+        self.rows.append((s.time_ns, s.position, s.orientation, s.rope_force, s.joint_positions,
+                          s.bryant_angles, s.wind, s.boom_tip))
+
+    def run(self) -> _Run:
+        r = self.rows
+        return _Run(np.array([x[0] for x in r], dtype=np.int64),
+                    *(np.array([x[i] for x in r], dtype=float) for i in range(1, 8)))
+
+
+def _resimulate(plan: _Plan, *, duration_ns: int) -> tuple[_Run, int, int]:
+    """Run the plan until duration_ns; return the run, invalid inputs and parameter changes."""
+    if plan.base == 'applied':
+        run, changes = _replay_applied(plan.values, plan.applied, duration_ns=duration_ns)
+        return run, 0, changes
+    values = plan.values
+    sim = Simulation(config.to_sim_params(values))
+    rows = _Rows()
+    invalid = 0
+    k = 0
+    inputs = plan.inputs
+    while sim.time_ns < duration_ns:
+        while k < len(inputs) and inputs[k][0] <= sim.time_ns:
+            try:
+                apply_input(sim, inputs[k][1], inputs[k][2],
+                            command_interface=values['command_interface'], frame_id=values['frame_id'])
+            except InputError:
+                invalid += 1  # the node ignores it too
+            k += 1
+        rows.add(sim.step())
+    return rows.run(), invalid, 0
+
+
+def _replay_applied(
+    values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], *, duration_ns: int
+) -> tuple[_Run, int]:
+    """Feed what the node applied at the ticks it applied it; return the run and parameter changes.
+
+    As the node: at each tick, first the parameter changes that take effect at its start (the
+    core's parameters are replaced where they differ), then the applied commands and wind, then
+    Simulation.step with them.
+    """
+    sim = Simulation(config.to_sim_params(values))
+    values = dict(values)
+    current = sim.applied()
+    streams = {k: iter(v) for k, v in applied.items()}
+    pending = {k: next(it, None) for k, it in streams.items()}
+    changes = 0
+    rows = _Rows()
+    first = True
+    while sim.time_ns < duration_ns:
+        t = sim.time_ns
+        while (item := pending['parameters']) is not None and item[0] <= t:
+            if not first:
+                values.update(_checked_changes(item[1][1]))
+                params = config.to_sim_params(values)
+                if params != sim.params:
+                    sim.set_params(params)
+                    changes += 1
+            first = False
+            pending['parameters'] = next(streams['parameters'], None)
+        while (item := pending['joint_commands']) is not None and item[0] <= t:
+            current = current._replace(velocity=item[1][0], position=item[1][1])
+            pending['joint_commands'] = next(streams['joint_commands'], None)
+        while (item := pending['wind']) is not None and item[0] <= t:
+            current = current._replace(wind=item[1])
+            pending['wind'] = next(streams['wind'], None)
+        rows.add(sim.step(current))
+    return rows.run(), changes
+
+
+def _checked_changes(changes: dict[str, Any]) -> dict[str, Any]:
+    """Return the runtime changes of simulator parameters, each checked against its spec."""
+    try:
+        return {n: config.check_value(n, v) for n, v in changes.items() if n in config.SPECS}
+    except ParameterError as exc:
+        msg = f'~/applied/parameters: {exc}'
+        raise BagError(msg) from None
+
+
+# Comparing --------------------------------------------------------------------------------
+
+
+def _rows_at(bag: Path, topic: str, times: np.ndarray, stamps: np.ndarray, dt_ns: int) -> np.ndarray:
+    """Return the row of times (one per tick, ascending) of each stamp, which must be among them."""
+    rows = np.searchsorted(times, stamps)
+    inside = (rows < len(times)) & (stamps % dt_ns == 0)
+    bad = ~inside
+    bad[inside] = times[rows[inside]] != stamps[inside]
     if bad.any():
         t = int(stamps[np.argmax(bad)])
         msg = (
@@ -458,25 +736,26 @@ def _at_ticks(bag: Path, topic: str, run: _Run, stamps: np.ndarray, dt_ns: int) 
     return rows
 
 
-def _interpolate(run: _Run, times: np.ndarray, columns: np.ndarray) -> np.ndarray:
-    """Interpolate columns of the run (with the initial state at t = 0 unknown: first tick)."""
-    t = run.time_ns.astype(float)
-    return np.column_stack([np.interp(times, t, columns[:, i]) for i in range(columns.shape[1])])
+def _interpolate(times: np.ndarray, at: np.ndarray, columns: np.ndarray) -> np.ndarray:
+    """Interpolate columns sampled at times (ns) at the times at."""
+    t = times.astype(float)
+    return np.column_stack([np.interp(at, t, columns[:, i]) for i in range(columns.shape[1])])
 
 
-def _angle(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
-    """Return the rotation angle between unit quaternions, row by row."""
+def _angle_deg(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
+    """Return the rotation angle between unit quaternions, row by row, deg."""
     n1 = q1 / np.linalg.norm(q1, axis=1, keepdims=True)
     n2 = q2 / np.linalg.norm(q2, axis=1, keepdims=True)
     # The chord between the nearer of +-q2 and q1 (exact for small angles, unlike arccos).
     chord = np.minimum(np.linalg.norm(n1 - n2, axis=1), np.linalg.norm(n1 + n2, axis=1))
-    return 4.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0))
+    return np.degrees(4.0 * np.arcsin(np.clip(chord / 2.0, 0.0, 1.0)))
 
 
-def _quantity(name: str, unit: str, errors: np.ndarray, scale: float, scale_is: str) -> Quantity:
+def _quantity(name: str, unit: str, errors: np.ndarray, scale: float, scale_is: str, tol: Tolerances) -> Quantity:
+    limit, limit_is = tol.limit(name.split()[0], scale, unit)
     return Quantity(
         name, unit, int(errors.size), float(np.sqrt(np.mean(errors**2))), float(np.max(errors)),
-        scale, scale_is,
+        scale, scale_is, limit, limit_is,
     )
 
 
@@ -487,6 +766,14 @@ def _variation(time_ns: np.ndarray, x_sim: np.ndarray, x_rec: np.ndarray) -> Var
     return Variation(time_ns[keep] * 1e-9, pct, int(np.count_nonzero(~keep)))
 
 
+class _Side(NamedTuple):
+    """One side of a comparison at common sample times: positions, orientations, tips, ..."""
+
+    position: np.ndarray
+    orientation: np.ndarray | None
+    bryant: np.ndarray | None
+
+
 class _Compared(NamedTuple):
     quantities: list[Quantity]
     variation: Variation | None
@@ -494,74 +781,143 @@ class _Compared(NamedTuple):
     wind_ticks: tuple[int, int] | None
 
 
-def _compare(bag: Path, run: _Run, series: dict[str, _Series], *, dt_ns: int,
-             reference: str | None, pose_topic: str) -> _Compared:
+def _swing_scale(rec_p: np.ndarray, tip: np.ndarray) -> tuple[float, str]:
+    """Return the swing (largest peak-to-peak of the load relative to the tip) and its description."""
+    swing = float(np.max(np.ptp(rec_p - tip, axis=0)))
+    return max(swing, POSITION_FLOOR_M), f'swing {swing:.4g} m about the boom tip (at least {POSITION_FLOOR_M:g})'
+
+
+def _pose_quantities(
+    t_ns: np.ndarray, sim: _Side, rec_p: np.ndarray, rec_q: np.ndarray | None, tip: np.ndarray,
+    tol: Tolerances, quantities: list[Quantity], overlays: dict[str, Any],
+) -> Variation:
+    scale, scale_is = _swing_scale(rec_p, tip)
+    quantities.append(_quantity('position', 'm', np.linalg.norm(sim.position - rec_p, axis=1), scale, scale_is, tol))
+    t = t_ns.astype(float)
+    overlays['position'] = (t * 1e-9, sim.position, rec_p)
+    if rec_q is not None and sim.orientation is not None:
+        turn = float(np.max(_angle_deg(rec_q, np.repeat(rec_q[:1], len(rec_q), axis=0))))
+        quantities.append(_quantity(
+            'orientation', 'deg', _angle_deg(sim.orientation, rec_q), max(turn, ANGLE_FLOOR_DEG),
+            f'largest recorded rotation {turn:.4g} deg (at least {ANGLE_FLOOR_DEG:g})', tol,
+        ))
+        rec_b = np.array([quat_to_bryant(tuple(q)) for q in rec_q])
+        overlays['orientation'] = (t * 1e-9, sim.bryant, rec_b)
+    return _variation(t, sim.position[:, 0], rec_p[:, 0])
+
+
+def _tension_quantity(sim_f: np.ndarray, rec_f: np.ndarray, mass: float, tol: Tolerances) -> Quantity:
+    weight = mass * 9.81
+    return _quantity('tension', 'N', np.linalg.norm(sim_f - rec_f, axis=1), weight,
+                     f'the load\'s weight m g = {weight:.4g} N', tol)
+
+
+def _joint_quantities(sim_j: np.ndarray, rec_j: np.ndarray, tol: Tolerances) -> list[Quantity]:
+    out = []
+    for i, name in enumerate(JOINT_NAMES):
+        span = float(np.ptp(rec_j[:, i]))
+        unit = 'rad' if name in ('slew', 'luff') else 'm'
+        out.append(_quantity(
+            f'joint {name}', unit, np.abs(sim_j[:, i] - rec_j[:, i]), max(span, JOINT_FLOOR),
+            f'recorded range {span:.4g} {unit} (at least {JOINT_FLOOR:g})', tol,
+        ))
+    return out
+
+
+def _tip_at(series: dict[str, _Series], stamps: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """Return the recorded boom tip at stamps where it was recorded at all of them, else fallback."""
+    tips = series.get('boom_tip')
+    if tips is None:
+        return fallback
+    rows = np.searchsorted(tips.time_ns, stamps)
+    ok = rows < len(tips.time_ns)
+    if not ok.all() or not np.array_equal(tips.time_ns[rows], stamps):
+        return fallback
+    return tips.values[rows]
+
+
+def _compare(bag: Path, run: _Run, series: dict[str, _Series], *, dt_ns: int, mass: float,
+             reference: str | None, pose_topic: str, tol: Tolerances) -> _Compared:
     quantities: list[Quantity] = []
     overlays: dict[str, Any] = {}
     variation = None
     pose = series.get('reference') if reference is not None else series.get('pose')
     if pose is not None:
         if reference is not None:
-            ok = np.isfinite(pose.time_ns) & (pose.time_ns >= run.time_ns[0]) & (
-                pose.time_ns <= run.time_ns[-1]
-            )
+            ok = np.isfinite(pose.time_ns) & (pose.time_ns >= run.time_ns[0]) & (pose.time_ns <= run.time_ns[-1])
             pose = _Series(pose.time_ns[ok], pose.log_ns[ok], pose.values[ok])
             if not pose.time_ns.size:
                 msg = f'{bag}: no reference sample of {reference!r} within the simulated time'
                 raise BagError(msg)
-            sim_p = _interpolate(run, pose.time_ns, run.position)
-            sim_q = _interpolate(run, pose.time_ns, run.orientation)
-            sim_b = _interpolate(run, pose.time_ns, run.bryant)
+            at = pose.time_ns
+            side = _Side(_interpolate(run.time_ns, at, run.position), _interpolate(run.time_ns, at, run.orientation),
+                         _interpolate(run.time_ns, at, run.bryant))
+            tip = _interpolate(run.time_ns, at, run.tip)
         else:
-            rows = _at_ticks(bag, pose_topic, run, pose.time_ns, dt_ns)
-            sim_p, sim_q, sim_b = run.position[rows], run.orientation[rows], run.bryant[rows]
-        rec_p = pose.values[:, :3]
-        span = float(np.max(np.ptp(rec_p, axis=0)))
-        quantities.append(_quantity(
-            'position', 'm', np.linalg.norm(sim_p - rec_p, axis=1), max(span, POSITION_FLOOR_M),
-            f'recorded range {span:.4g} m (at least {POSITION_FLOOR_M:g})',
-        ))
-        t = pose.time_ns.astype(float)
-        overlays['position'] = (t * 1e-9, sim_p, rec_p)
-        variation = _variation(t, sim_p[:, 0], rec_p[:, 0])
-        if pose.values.shape[1] == 7:
-            rec_q = pose.values[:, 3:]
-            turn = float(np.max(_angle(rec_q, np.repeat(rec_q[:1], len(rec_q), axis=0))))
-            quantities.append(_quantity(
-                'orientation', 'rad', _angle(sim_q, rec_q), max(turn, ANGLE_FLOOR_RAD),
-                f'largest recorded rotation {turn:.4g} rad (at least {ANGLE_FLOOR_RAD:g})',
-            ))
-            rec_b = np.array([quat_to_bryant(tuple(q)) for q in rec_q])
-            overlays['orientation'] = (t * 1e-9, sim_b, rec_b)
+            rows = _rows_at(bag, pose_topic, run.time_ns, pose.time_ns, dt_ns)
+            side = _Side(run.position[rows], run.orientation[rows], run.bryant[rows])
+            tip = _tip_at(series, pose.time_ns, run.tip[rows])
+        rec_q = pose.values[:, 3:] if pose.values.shape[1] == 7 else None
+        variation = _pose_quantities(pose.time_ns, side, pose.values[:, :3], rec_q, tip, tol, quantities, overlays)
     if (tension := series.get('tension')) is not None:
-        rows = _at_ticks(bag, 'rope/tension', run, tension.time_ns, dt_ns)
+        rows = _rows_at(bag, 'rope/tension', run.time_ns, tension.time_ns, dt_ns)
         sim_f = run.force[rows]
-        peak = float(np.max(np.linalg.norm(tension.values, axis=1)))
-        quantities.append(_quantity(
-            'tension', 'N', np.linalg.norm(sim_f - tension.values, axis=1), max(peak, 1e-12),
-            f'largest recorded |F| {peak:.4g} N',
-        ))
-        overlays['tension'] = (
-            tension.time_ns * 1e-9, np.linalg.norm(sim_f, axis=1),
-            np.linalg.norm(tension.values, axis=1),
-        )
+        quantities.append(_tension_quantity(sim_f, tension.values, mass, tol))
+        overlays['tension'] = (tension.time_ns * 1e-9, np.linalg.norm(sim_f, axis=1),
+                               np.linalg.norm(tension.values, axis=1))
     if (joints := series.get('joints')) is not None:
-        rows = _at_ticks(bag, 'joint_states', run, joints.time_ns, dt_ns)
-        sim_j = run.joints[rows]
-        for i, name in enumerate(JOINT_NAMES):
-            span = float(np.ptp(joints.values[:, i]))
-            unit = 'rad' if name in ('slew', 'luff') else 'm'
-            quantities.append(_quantity(
-                f'joint {name}', unit, np.abs(sim_j[:, i] - joints.values[:, i]),
-                max(span, JOINT_FLOOR), f'recorded range {span:.4g} {unit} (at least {JOINT_FLOOR:g})',
-            ))
-        overlays['joints'] = (joints.time_ns * 1e-9, sim_j, joints.values)
+        rows = _rows_at(bag, 'joint_states', run.time_ns, joints.time_ns, dt_ns)
+        quantities += _joint_quantities(run.joints[rows], joints.values, tol)
+        overlays['joints'] = (joints.time_ns * 1e-9, run.joints[rows], joints.values)
     wind_ticks = None
     if (wind := series.get('wind')) is not None:
-        rows = _at_ticks(bag, 'load/wind', run, wind.time_ns, dt_ns)
+        rows = _rows_at(bag, 'load/wind', run.time_ns, wind.time_ns, dt_ns)
         same = np.all(np.abs(run.wind[rows] - wind.values) <= 1e-9 * (1.0 + np.abs(wind.values)), axis=1)
         wind_ticks = (int(np.count_nonzero(~same)), int(same.size))
     return _Compared(quantities, variation, overlays, wind_ticks)
+
+
+# The pipelines ----------------------------------------------------------------------------
+
+
+def _open(bag: Path) -> Any:
+    """Return the bag's info once every topic is of a known type (checked before reading)."""
+    info = bag_info(bag)
+    if info.count == 0:
+        msg = f'{bag}: empty bag, nothing to validate'
+        raise BagError(msg)
+    read_messages(bag)
+    return info
+
+
+def _reference_type(bag: Path, info: Any, reference: str | None) -> str | None:
+    if reference is None:
+        return None
+    types = {t.topic: t.msgtype for t in info.topics}
+    if reference not in types:
+        msg = f'{bag}: no reference topic {reference!r} in the bag (it has {sorted(types)})'
+        raise BagError(msg)
+    if types[reference] not in REFERENCE_TYPES:
+        msg = (
+            f'{bag}: reference {reference!r} has type {types[reference]!r}, expected one of'
+            f' {", ".join(REFERENCE_TYPES)}'
+        )
+        raise BagError(msg)
+    return types[reference]
+
+
+def _nothing_to_compare(bag: Path, namespace: str) -> BagError:
+    names = ', '.join(resolve(OUTPUTS[k].name, namespace=namespace) for k in ('pose', 'tension', 'joint_states'))
+    return BagError(f'{bag}: nothing to compare: no messages on {names}')
+
+
+def _duration_ns(bag: Path, series: dict[str, _Series], dt_ns: int) -> int:
+    ends = [float(np.nanmax(s.time_ns)) for k, s in series.items() if s.time_ns.size and k not in ('wind', 'boom_tip')]
+    duration_ns = int(math.ceil(max(ends) / dt_ns)) * dt_ns if ends else 0
+    if duration_ns <= 0:
+        msg = f'{bag}: the recorded samples end at sim time 0, nothing to simulate'
+        raise BagError(msg)
+    return duration_ns
 
 
 def validate(
@@ -570,6 +926,7 @@ def validate(
     params: Sequence[Path] = (),
     overrides: Sequence[str] = (),
     tolerance_pct: float = DEFAULT_TOLERANCE_PCT,
+    tolerances: Tolerances | None = None,
     reference: str | None = None,
     time_base: str = 'auto',
     namespace: str = '/',
@@ -583,11 +940,12 @@ def validate(
         bag: The bag.
         params: Parameter files applied over the recorded parameters, in order.
         overrides: ``name:=value`` overrides applied last.
-        tolerance_pct: Pass limit, percent of each quantity's scale.
+        tolerance_pct: Pass limit, percent of each quantity's scale (when tolerances is None).
+        tolerances: The pass limits, percentages and absolute ones; None: tolerance_pct alone.
         reference: A topic of measured load poses (PoseStamped, PoseWithCovarianceStamped,
             PointStamped, TransformStamped or Odometry, in the simulation's frame) compared
             instead of ``load/pose``.
-        time_base: ``auto``, ``log``, ``receive`` or ``bag start`` (see the module docstring).
+        time_base: ``auto``, ``applied``, ``log``, ``receive`` or ``bag start`` (module doc).
         namespace: The simulator node's namespace in the bag.
         plots: Directory for the overlay PNGs; None draws none.
         align_wind: With the receive time base, move wind inputs to the tick at which the
@@ -604,104 +962,167 @@ def validate(
 
     """
     bag = Path(bag)
-    if not tolerance_pct >= 0.0:
-        msg = f'tolerance must be a non-negative percentage, got {tolerance_pct!r}'
-        raise BagError(msg)
-    info = bag_info(bag)
-    if info.count == 0:
-        msg = f'{bag}: empty bag, nothing to validate'
-        raise BagError(msg)
-    read_messages(bag)  # every topic of a known type (checked before iterating; nothing read)
-    values, where = _parameters(bag, info.custom_data, params, overrides)
-    dt_ns = config.to_sim_params(values).integrator.dt_ns
-    reference_type = None
-    if reference is not None:
-        types = {t.topic: t.msgtype for t in info.topics}
-        if reference not in types:
-            msg = f'{bag}: no reference topic {reference!r} in the bag (it has {sorted(types)})'
-            raise BagError(msg)
-        reference_type = types[reference]
-        if reference_type not in REFERENCE_TYPES:
-            msg = (
-                f'{bag}: reference {reference!r} has type {reference_type!r}, expected one of'
-                f' {", ".join(REFERENCE_TYPES)}'
-            )
-            raise BagError(msg)
-    pose_topic = resolve(OUTPUTS['pose'].name, namespace=namespace)
-    raw_inputs, series = _read(
-        bag, namespace=namespace, reference=reference, reference_type=reference_type,
-        frame_id=values['frame_id'],
-    )
-    outputs = next((series[k] for k in ('pose', 'joints', 'tension') if k in series), None)
-    compared = [k for k in ('pose', 'tension', 'joints') if k in series]
-    if reference is None and not compared:
-        names = ', '.join(resolve(OUTPUTS[k].name, namespace=namespace)
-                          for k in ('pose', 'tension', 'joint_states'))
-        msg = f'{bag}: nothing to compare: no messages on {names} (and no --reference)'
-        raise BagError(msg)
-    base = _time_base(time_base, info.custom_data, outputs)
-    if base in ('log', 'receive') and outputs is None:
-        msg = f'{bag}: time base {base!r} needs simulator outputs in the bag'
-        raise BagError(msg)
-    if outputs is not None and np.any(np.diff(outputs.time_ns) < 0):
-        i = int(np.argmax(np.diff(outputs.time_ns) < 0))
-        msg = (
-            f'{bag}: output stamps go back from {outputs.time_ns[i] * 1e-9:.9g} s to'
-            f' {outputs.time_ns[i + 1] * 1e-9:.9g} s (a ~/reset?): validate one run per bag'
-        )
-        raise BagError(msg)
-    clock = _Clock(base, outputs=outputs, start_ns=info.start_ns, dt_ns=dt_ns)
-    inputs = []
-    skipped = 0
-    for log_ns, key, msg_ in raw_inputs:
-        t = clock.input_time(log_ns)
-        if t is None or t < 0:
-            skipped += 1
-            continue
-        inputs.append((t, key, msg_))
-    aligned = 0
-    if base == 'receive' and align_wind and 'wind' in series:
-        inputs, aligned = _align_wind(inputs, series['wind'], values, dt_ns=dt_ns)
-    inputs.sort(key=lambda x: x[0])
+    tol = (tolerances or Tolerances(percent=tolerance_pct)).check()
+    info = _open(bag)
+    reference_type = _reference_type(bag, info, reference)
+    recorded = _read(bag, namespace=namespace, reference=reference, reference_type=reference_type)
+    if reference is None and not any(k in recorded.series for k in ('pose', 'tension', 'joints')):
+        raise _nothing_to_compare(bag, namespace)
+    plan, clock = _plan(bag, info, recorded, choice=time_base, params=params, overrides=overrides,
+                        align_wind=align_wind)
+    sim_params = config.to_sim_params(plan.values)
+    dt_ns = sim_params.integrator.dt_ns
+    series = dict(recorded.series)
     if reference is not None:
         ref = series['reference']
         series['reference'] = _Series(clock.sample_time(ref.log_ns), ref.log_ns, ref.values)  # type: ignore[arg-type]
-    ends = [float(np.nanmax(s.time_ns)) for k, s in series.items() if s.time_ns.size and k != 'wind']
-    duration_ns = int(math.ceil(max(ends) / dt_ns)) * dt_ns if ends else 0
-    if duration_ns <= 0:
-        msg = f'{bag}: the recorded samples end at sim time 0, nothing to simulate'
-        raise BagError(msg)
+        for time_ns, frame in recorded.reference_frames:
+            _frame(bag, reference, frame, plan.values['frame_id'], time_ns)
+    duration_ns = _duration_ns(bag, series, dt_ns)
+    count = len(plan.inputs) if plan.base != 'applied' else sum(len(v) for v in plan.applied.values())
     if progress is not None:
-        progress(f're-simulating {duration_ns * 1e-9:.2f} s of {bag} ({len(inputs)} inputs)')
-    run, invalid = _resimulate(values, inputs, duration_ns=duration_ns)
-    result = _compare(bag, run, series, dt_ns=dt_ns, reference=reference, pose_topic=pose_topic)
-    files: list[Path] = []
-    if plots is not None:
-        from .overlay import draw
-
-        files = draw(plots, result.overlays, result.variation, title=bag.name)
+        progress(f're-simulating {duration_ns * 1e-9:.2f} s of {bag} ({count} inputs, time base {plan.base})')
+    run, invalid, changes = _resimulate(plan, duration_ns=duration_ns)
+    pose_topic = resolve(OUTPUTS['pose'].name, namespace=namespace)
+    result = _compare(bag, run, series, dt_ns=dt_ns, mass=sim_params.load.mass, reference=reference,
+                      pose_topic=pose_topic, tol=tol)
+    files = _draw(plots, result, bag.name)
     return Report(
-        bag, base, where, _S / dt_ns, duration_ns * 1e-9, len(inputs), skipped + invalid,
-        result.quantities, result.variation, tolerance_pct, files, result.wind_ticks, aligned,
+        bag, plan.base, plan.where, _S / dt_ns, duration_ns * 1e-9, count, plan.skipped + invalid,
+        result.quantities, result.variation, tol.percent, files, result.wind_ticks, plan.aligned,
+        plan.exact, plan.why_approximate, changes,
     )
+
+
+def _draw(plots: Path | None, result: _Compared, title: str) -> list[Path]:
+    if plots is None:
+        return []
+    from .overlay import draw
+
+    return draw(plots, result.overlays, result.variation, title=title)
+
+
+def compare_runs(
+    bag: str | Path,
+    against: str | Path,
+    *,
+    params: Sequence[Path] = (),
+    overrides: Sequence[str] = (),
+    tolerances: Tolerances = Tolerances(),
+    namespace: str = '/',
+    plots: Path | None = None,
+) -> Report:
+    """Compare a recorded run with another (its golden bag) on validate's scales.
+
+    The runs are compared at the output stamps they share; the scales are those of the run
+    compared with (``against``): its swing about its boom tip (recorded ``crane/boom_tip``, else
+    from its recorded joints through the crane's kinematics), its load's weight, its joints'
+    ranges. The mass and the crane's geometry come from against's parameters (recorded, or
+    ``params`` and ``overrides``).
+
+    Raises:
+        BagError: A bad bag, no common stamps, nothing to compare.
+        ParameterError: A bad parameter.
+    """
+    bag, against = Path(bag), Path(against)
+    tol = tolerances.check()
+    _open(bag)
+    got = _read(bag, namespace=namespace).series
+    info = _open(against)
+    golden = _read(against, namespace=namespace)
+    gap = _applied_gap(golden.applied)
+    if not gap:
+        values, where = _first_tick_parameters(against, golden.applied['parameters'][0][1][1], params, overrides)
+    else:
+        values, where = _recorded_parameters(against, info.custom_data, params, overrides)
+    sim_params = config.to_sim_params(values)
+    want = golden.series
+    quantities: list[Quantity] = []
+    overlays: dict[str, Any] = {}
+    variation = None
+    common: list[np.ndarray] = []
+
+    def shared(key: str) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        if key not in got or key not in want:
+            return None
+        stamps, ia, ib = np.intersect1d(got[key].time_ns, want[key].time_ns, return_indices=True)
+        if not stamps.size:
+            msg = f'{bag} and {against}: no {key} samples at the same stamps'
+            raise BagError(msg)
+        common.append(stamps)
+        return stamps, ia, ib
+
+    if (m := shared('pose')) is not None:
+        stamps, ia, ib = m
+        a, b = got['pose'].values[ia], want['pose'].values[ib]
+        tip = _golden_tip(against, want, stamps, sim_params)
+        side = _Side(a[:, :3], a[:, 3:], np.array([quat_to_bryant(tuple(q)) for q in a[:, 3:]]))
+        variation = _pose_quantities(stamps, side, b[:, :3], b[:, 3:], tip, tol, quantities, overlays)
+    if (m := shared('tension')) is not None:
+        stamps, ia, ib = m
+        a, b = got['tension'].values[ia], want['tension'].values[ib]
+        quantities.append(_tension_quantity(a, b, sim_params.load.mass, tol))
+        overlays['tension'] = (stamps * 1e-9, np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1))
+    if (m := shared('joints')) is not None:
+        stamps, ia, ib = m
+        a, b = got['joints'].values[ia], want['joints'].values[ib]
+        quantities += _joint_quantities(a, b, tol)
+        overlays['joints'] = (stamps * 1e-9, a, b)
+    if not quantities:
+        msg = f'{bag} and {against}: no output they both recorded (load/pose, rope/tension, joint_states)'
+        raise BagError(msg)
+    compared = _Compared(quantities, variation, overlays, None)
+    end = max(float(s[-1]) for s in common) * 1e-9
+    return Report(
+        bag, 'stamps shared with the run compared with', where, sim_params.integrator.rate_hz, end, 0, 0,
+        quantities, variation, tol.percent, _draw(plots, compared, bag.name), against=against,
+    )
+
+
+def _golden_tip(bag: Path, series: dict[str, _Series], stamps: np.ndarray, params: Any) -> np.ndarray:
+    """Return the boom tip of a recorded run at stamps: recorded, else from its recorded joints."""
+    nan = np.full((len(stamps), 3), np.nan)
+    tip = _tip_at(series, stamps, nan)
+    if not np.isnan(tip).any():
+        return tip
+    joints = series.get('joints')
+    if joints is not None:
+        rows = np.searchsorted(joints.time_ns, stamps)
+        if (rows < len(joints.time_ns)).all() and np.array_equal(joints.time_ns[rows], stamps):
+            crane = params.crane
+            zero = (0.0,) * 4
+            return np.array([boom_tip(tuple(q), zero, zero, crane.pivot_radius, crane.pivot_height)[0]
+                             for q in joints.values[rows]])
+    msg = f'{bag}: neither crane/boom_tip nor joint_states at every load/pose stamp: the swing cannot be measured'
+    raise BagError(msg)
 
 
 def format_report(report: Report) -> str:
     """Return the report as the text ``validate`` prints."""
+    if report.against is not None:
+        head = (f'validate {report.bag} against {report.against}: {report.duration_s:.2f} s compared'
+                f' at the stamps both recorded; parameters of {report.against.name}: {report.parameters}')
+    else:
+        kind = 'exact replay' if report.exact_inputs else 'approximate'
+        head = (
+            f'validate {report.bag}: re-simulated {report.duration_s:.2f} s at {report.rate_hz:g} Hz'
+            f' from {report.inputs} inputs (time base: {report.time_base}, {kind}'
+            + (f'; {report.skipped_inputs} inputs skipped' if report.skipped_inputs else '')
+            + (f'; {report.aligned} wind inputs moved to their load/wind tick' if report.aligned else '')
+            + (f'; {report.parameter_changes} parameter change(s) replayed' if report.parameter_changes else '')
+            + f'); parameters: {report.parameters}'
+        )
     lines = [
-        f'validate {report.bag}: re-simulated {report.duration_s:.2f} s at {report.rate_hz:g} Hz'
-        f' from {report.inputs} inputs (time base: {report.time_base}'
-        + (f'; {report.skipped_inputs} inputs skipped' if report.skipped_inputs else '')
-        + (f'; {report.aligned} wind inputs moved to their load/wind tick' if report.aligned else '')
-        + f'); parameters: {report.parameters}',
+        head,
         f'{"quantity":<16}{"unit":<6}{"samples":>8}{"RMS error":>13}{"max error":>13}'
-        f'{"max/scale":>12}  scale',
+        f'{"max/scale":>12}  scale; limit',
     ]
     for q in report.quantities:
-        mark = '' if q.percent <= report.tolerance_pct else '  FAIL'
+        mark = '' if q.passed else '  FAIL'
         lines.append(
             f'{q.name:<16}{q.unit:<6}{q.samples:>8}{q.rms:>13.4g}{q.max:>13.4g}'
-            f'{q.percent:>11.4g}%  {q.scale:.4g} {q.unit}: {q.scale_is}{mark}'
+            f'{q.percent:>11.4g}%  {q.scale:.4g} {q.unit}: {q.scale_is}; limit {q.limit:.4g} {q.unit}'
+            f' ({q.limit_is}){mark}'
         )
     if (v := report.variation) is not None:
         lines.append(
@@ -715,13 +1136,21 @@ def format_report(report: Report) -> str:
             f'inputs in time: the wind at the load differs from the recorded load/wind at {differ}'
             f' of {total} ticks' + (' (inputs taken a tick early or late)' if differ else '')
         )
+    if report.against is None:
+        if report.exact_inputs:
+            limits = ', '.join(f'{k} {v:g}' for k, v in EXACT_LIMITS.items())
+            lines.append(
+                'exact replay: the run reproduced (every maximum error within ' + limits + ')'
+                if report.reproduced else
+                'exact replay: the run was NOT reproduced (a maximum error above ' + limits + ')'
+            )
+        else:
+            why = f' ({report.why_approximate})' if report.why_approximate else ''
+            lines.append(f'approximate replay: inputs placed by their {report.time_base} times{why}')
     for path in report.plots:
         lines.append(f'plot {path}')
-    verdict = 'PASS' if report.passed else 'FAIL'
-    lines.append(
-        f'{verdict}: every maximum error within {report.tolerance_pct:g} % of its scale'
-        if report.passed
-        else f'{verdict}: a maximum error above {report.tolerance_pct:g} % of its scale'
-    )
+    relative = all(q.limit_is.endswith('of the scale') for q in report.quantities)
+    within = f'{report.tolerance_pct:g} % of its scale' if relative else 'its limit'
+    lines.append(f'PASS: every maximum error within {within}' if report.passed
+                 else f'FAIL: a maximum error above {within}')
     return '\n'.join(lines)
-

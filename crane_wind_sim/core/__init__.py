@@ -15,11 +15,12 @@ from .params import (
     RopeParams,
     SimParams,
 )
-from .simulation import InputStatus, Simulation, Snapshot, TickStats
+from .simulation import Applied, InputStatus, Simulation, Snapshot, TickStats
 
 __all__ = [
     'JOINT_NAMES',
     'AeroParams',
+    'Applied',
     'CraneParams',
     'DivergenceError',
     'InitialParams',

@@ -12,7 +12,6 @@ from typing import NamedTuple
 import numpy as np
 
 from .actuator import (
-    HOLD,
     MAX_SEGMENTS,
     POSITION,
     VELOCITY,
@@ -239,6 +238,53 @@ class InputStatus(NamedTuple):
     """Per joint: a velocity command timed out and fell to zero."""
 
 
+class Applied(NamedTuple):
+    """What a tick feeds the physics: the joints' commands and the wind, as they act.
+
+    Per joint one of velocity and position is a number and the other NaN: a velocity command
+    (after clamping; 0 for a joint never commanded or whose velocity command timed out) or a
+    position target (after clamping). The wind is the held one after the stale policy, at the
+    anemometer (before the height profile), world frame, m/s.
+    """
+
+    velocity: tuple[float, ...]
+    position: tuple[float, ...]
+    wind: Vec3
+
+    def same_as(self, other: Applied | None) -> bool:
+        """Tell whether other holds the same numbers (NaN equal to NaN)."""
+        return other is not None and _same(self.velocity, other.velocity) and _same(
+            self.position, other.position) and _same(self.wind, other.wind)
+
+
+def _same(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
+    return len(a) == len(b) and all(x == y or (x != x and y != y) for x, y in zip(a, b))
+
+
+def check_applied(applied: Applied) -> Applied:
+    """Return applied if the physics can take it.
+
+    Raises:
+        InputError: A joint has not exactly one of a finite velocity and a finite position,
+            or the wind is not finite or absurd; the message names which.
+    """
+    if len(applied.velocity) != len(JOINT_NAMES) or len(applied.position) != len(JOINT_NAMES):
+        msg = (
+            f'applied inputs need {len(JOINT_NAMES)} velocities and positions'
+            f' ({", ".join(JOINT_NAMES)}), got {len(applied.velocity)} and {len(applied.position)}'
+        )
+        raise InputError(msg)
+    for name, v, x in zip(JOINT_NAMES, applied.velocity, applied.position):
+        if math.isfinite(v) == math.isfinite(x) or math.isinf(v) or math.isinf(x):
+            msg = f'applied {name}: velocity {v!r} and position {x!r}; exactly one must be finite'
+            raise InputError(msg)
+    _check_finite('applied wind', applied.wind)
+    if math.hypot(*applied.wind) > ABSURD_WIND:
+        msg = f'applied wind speed {math.hypot(*applied.wind):.6g} m/s is absurd (limit {ABSURD_WIND:g} m/s)'
+        raise InputError(msg)
+    return applied
+
+
 @dataclass
 class _Command:
     mode: str = 'hold'
@@ -422,23 +468,38 @@ class Simulation:
     def input_status(self) -> InputStatus:
         """Return the ages and states of the held inputs."""
         inputs = self._params.inputs
+        # Ages are compared in integer ns: an input exactly timeout old is not yet stale.
         if self._wind_time_ns is None:
             wind_age = None
             wind_stale = inputs.wind_timeout > 0.0
         else:
             wind_age = (self._time_ns - self._wind_time_ns) * 1e-9
-            wind_stale = inputs.wind_timeout > 0.0 and wind_age > inputs.wind_timeout
+            wind_stale = inputs.wind_timeout > 0.0 and (
+                self._time_ns - self._wind_time_ns > round(inputs.wind_timeout * 1e9))
+        command_timeout_ns = round(inputs.command_timeout * 1e9)
         stale = []
         for cmd in self._commands:
-            age = (self._time_ns - cmd.time_ns) * 1e-9
             stale.append(
                 cmd.mode == 'velocity'
                 and inputs.command_timeout > 0.0
-                and age > inputs.command_timeout
+                and self._time_ns - cmd.time_ns > command_timeout_ns
             )
         return InputStatus(
             wind_age, wind_stale, tuple(c.mode for c in self._commands), tuple(stale)
         )
+
+    def applied(self) -> Applied:
+        """Return what the next tick feeds the physics from the held inputs (see Applied)."""
+        status = self.input_status()
+        velocity, position = [], []
+        for j, cmd in enumerate(self._commands):
+            if cmd.mode == 'position':
+                velocity.append(math.nan)
+                position.append(cmd.value)
+            else:
+                velocity.append(cmd.value if cmd.mode == 'velocity' and not status.command_stale[j] else 0.0)
+                position.append(math.nan)
+        return Applied(tuple(velocity), tuple(position), self._wind_in_force(status))
 
     def _wind_in_force(self, status: InputStatus) -> Vec3:
         if status.wind_stale and self._params.inputs.wind_stale_policy == 'zero':
@@ -465,15 +526,14 @@ class Simulation:
         k = profile_factor(self._ends_at_rest().tip[2], aero.anemometer_height, aero.profile_exponent)
         return (k * wind[0], k * wind[1], k * wind[2])
 
-    def _plans(self, status: InputStatus) -> list[list[Segment]]:
+    def _plans(self, applied: Applied) -> list[list[Segment]]:
         plans = []
-        for j, cmd in enumerate(self._commands):
+        for j, (command, target) in enumerate(zip(applied.velocity, applied.position)):
             lim = self._params.crane.limits[j]
             x, v = self._q[j], self._qd[j]
-            if cmd.mode == 'position':
-                plans.append(plan_to_position(x, v, cmd.value, lim.max_velocity, lim.max_acceleration))
+            if math.isfinite(target):
+                plans.append(plan_to_position(x, v, target, lim.max_velocity, lim.max_acceleration))
             else:
-                command = 0.0 if cmd.mode == 'hold' or status.command_stale[j] else cmd.value
                 plans.append(plan_velocity(x, v, command, lim))
         return plans
 
@@ -487,18 +547,25 @@ class Simulation:
         tip, vel, tip_acc = boom_tip(q, qd, tuple(acc), crane.pivot_radius, crane.pivot_height)
         return RopeEnds(tip, vel, tip_acc, q[3], qd[3], acc[3])
 
-    def step(self) -> Snapshot:
+    def step(self, applied: Applied | None = None) -> Snapshot:
         """Advance one tick of 1/rate_hz with the inputs held; return the new snapshot.
+
+        Args:
+            applied: What the tick feeds the physics instead of the held inputs (a replay of a
+                run's applied inputs, checked with check_applied); None: self.applied().
 
         Raises:
             IntegrationError: The integrator failed; the state is left as it was. A
                 DivergenceError if the state went non-finite or passed the energy bound.
         """
-        self.advance()
+        self.advance(applied)
         return self.snapshot()
 
-    def advance(self) -> None:
+    def advance(self, applied: Applied | None = None) -> None:
         """Advance one tick of 1/rate_hz with the inputs held, without making a snapshot.
+
+        Args:
+            applied: As for step().
 
         Raises:
             IntegrationError: The integrator failed; the state is left as it was. A
@@ -506,8 +573,9 @@ class Simulation:
         """
         p = self._params
         dt_ns = p.integrator.dt_ns
-        status = self.input_status()
-        wind = self._wind_in_force(status)
+        if applied is None:
+            applied = self.applied()
+        wind = applied.wind
         args = np.empty(N_ARGS)
         args[:N_CONSTS] = self._model.consts
         args[A_CRANE] = p.crane.pivot_radius
@@ -515,9 +583,9 @@ class Simulation:
         args[A_WIND:A_WIND + 3] = wind
         args[A_TIP] = float(self._tip_anemometer)
         if self._integrate is integrate:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
+            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(applied, args)
         else:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(status, args)
+            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(applied, args)
         # The divergence guard: a non-finite state, or more kinetic energy than possible.
         check_state(y, p.load.mass, self._model.inertia, self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
         self._y = y
@@ -527,22 +595,21 @@ class Simulation:
         self._stats = TickStats(pieces, accepted, rejected, evaluations)
         self._now = (acc, wind)
 
-    def _command_arrays(self, status: InputStatus) -> tuple[np.ndarray, np.ndarray]:
+    @staticmethod
+    def _command_arrays(applied: Applied) -> tuple[np.ndarray, np.ndarray]:
+        """Return compiled_tick's modes and values (a velocity of 0 plans as HOLD does)."""
         modes = np.empty(len(JOINT_NAMES), dtype=np.int64)
         values = np.empty(len(JOINT_NAMES))
-        for j, cmd in enumerate(self._commands):
-            if cmd.mode == 'position':
-                modes[j] = POSITION
-            elif cmd.mode == 'velocity' and not status.command_stale[j]:
-                modes[j] = VELOCITY
+        for j, (command, target) in enumerate(zip(applied.velocity, applied.position)):
+            if math.isfinite(target):
+                modes[j], values[j] = POSITION, target
             else:
-                modes[j] = HOLD
-            values[j] = cmd.value
+                modes[j], values[j] = VELOCITY, command
         return modes, values
 
-    def _tick_compiled(self, status: InputStatus, args: np.ndarray) -> tuple:
+    def _tick_compiled(self, applied: Applied, args: np.ndarray) -> tuple:
         integ = self._params.integrator
-        modes, values = self._command_arrays(status)
+        modes, values = self._command_arrays(applied)
         y, q, qd, acc, h, pieces, accepted, rejected, evals, code, t_at, h_at, err = compiled_tick(
             self._y, np.array(self._q), np.array(self._qd), modes, values, self._limits, args,
             integ.dt_ns * 1e-9, 0.0 if self._h is None else self._h, integ.rtol, integ.atol,
@@ -552,11 +619,11 @@ class Simulation:
             check(code, self._time_ns * 1e-9 + t_at, h_at, err, integ.max_steps_per_tick)
         return y, q.tolist(), qd.tolist(), tuple(acc.tolist()), h, pieces, accepted, rejected, evals
 
-    def _tick_python(self, status: InputStatus, args: np.ndarray) -> tuple:
+    def _tick_python(self, applied: Applied, args: np.ndarray) -> tuple:
         """The tick of compiled_tick, with a Python integrator per piece (a reference)."""
         p = self._params
         integ = p.integrator
-        pieces = split_tick(tuple(self._q), tuple(self._qd), self._plans(status), integ.dt_ns * 1e-9)
+        pieces = split_tick(tuple(self._q), tuple(self._qd), self._plans(applied), integ.dt_ns * 1e-9)
         y = self._y
         h = self._h
         accepted = rejected = evaluations = 0

@@ -47,14 +47,23 @@ from rclpy.clock_type import ClockType
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
 from .. import cdr, config, interface, markers
-from ..core import DivergenceError, InputError, IntegrationError, ParameterError, Simulation, Snapshot, safety
+from ..core import (
+    Applied,
+    DivergenceError,
+    InputError,
+    IntegrationError,
+    ParameterError,
+    Simulation,
+    Snapshot,
+    safety,
+)
 from ..core.simulation import MIN_TIP_HEIGHT
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, wind
@@ -87,10 +96,15 @@ _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def _qos(kind: str) -> QoSProfile:
-    """Return a new profile of an interface QoS kind ('sensor', 'command' or 'output').
+    """Return a new profile of an interface QoS kind ('sensor', 'command', 'output' or 'applied').
 
     A new one each time: rclpy's QoS overriding writes the overrides into the profile it is given.
     """
+    if kind == 'applied':
+        return QoSProfile(
+            depth=interface.APPLIED_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
     if kind == 'sensor':
         s = qos_profile_sensor_data
         return QoSProfile(depth=s.depth, reliability=s.reliability, history=s.history, durability=s.durability)
@@ -241,6 +255,16 @@ class CraneSimNode(Node):
             )
             for key, topic in interface.OUTPUTS.items()
         }
+        self._applied_publishers = {
+            key: self.create_publisher(
+                convert.message_class(topic.msgtype), topic.name, _qos(topic.qos),
+                qos_overriding_options=QoSOverridingOptions.with_default_policies(),
+            )
+            for key, topic in interface.APPLIED.items()
+        }
+        self._announced: Applied | None = None
+        """What ~/applied/* last said the ticks take (None: nothing yet, or since ~/reset)."""
+        self._announced_values: dict[str, Any] | None = None
         self._listened: list[tuple[str, Any]] = []
         self._listened_at = -math.inf
         self._markers_publisher = (
@@ -411,8 +435,10 @@ class CraneSimNode(Node):
             self._tip_speed = tip_speed
         if self._diverged:
             return False
+        applied = self._sim.applied()
+        self._announce(applied)
         try:
-            snap = self._sim.step()
+            snap = self._sim.step(applied)
         except DivergenceError as exc:
             return self._halt(str(exc))
         except IntegrationError as exc:
@@ -430,6 +456,29 @@ class CraneSimNode(Node):
         self._tick_ns_max = max(self._tick_ns_max, took)
         self._ticks_in_report += 1
         return True
+
+    def _announce(self, applied: Applied) -> None:
+        """Publish on ~/applied/* what the tick about to run takes, where it changed."""
+        t = self._sim.time_ns
+        if self._announced_values is not self._values:
+            before = self._announced_values
+            changed = {
+                n: (config.SPECS[n].kind, v) for n, v in self._values.items()
+                if n in config.SPECS and (before is None or before.get(n) != v)
+            }
+            if changed or before is None:
+                event = interface.parameter_event(t, self.get_fully_qualified_name(), changed, first=before is None)
+                self._applied_publishers['parameters'].publish(interface.serialize(event))
+            self._announced_values = self._values
+        previous = self._announced
+        if previous is not None and applied.same_as(previous):
+            return
+        joints, wind_msg = interface.applied_messages(applied, t, frame_id=self._frame_id)
+        if previous is None or not previous._replace(wind=applied.wind).same_as(applied):
+            self._applied_publishers['joint_commands'].publish(interface.serialize(joints))
+        if previous is None or not previous._replace(velocity=applied.velocity, position=applied.position).same_as(applied):
+            self._applied_publishers['wind'].publish(interface.serialize(wind_msg))
+        self._announced = applied
 
     def _halt(self, cause: str) -> bool:
         self._diverged = f'diverged: {cause}; ~/reset to recover'
@@ -539,6 +588,7 @@ class CraneSimNode(Node):
         self._tip_gust.reset()
         self._tip_speed = None
         self._markers_last = None
+        self._announced = self._announced_values = None
         self._error = ''
         self._diverged = ''
         self._last = self._good(self._sim.snapshot())

@@ -497,3 +497,71 @@ def test_shipped_parameter_files_start_the_node(ros_domain_id: int, name: str) -
         (response,) = step(h)
         assert response.success
         assert h.node.simulation.params == config.to_sim_params(values)
+
+
+# What the node applied ------------------------------------------------------------------
+
+
+def test_applied_inputs_are_sent_where_they_change_and_replay_exactly(ros_domain_id: int, tmp_path) -> None:
+    """~/applied/* say, stamped with the tick that first takes it, what the physics took; replayed, the run is the same.
+
+    Clamping, a position target, the dead-man timeout, stale wind under the zero policy and a
+    runtime change all show up at their ticks; a bag of what the node sent re-simulates to the bit.
+    """
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from crane_wind_sim.bag import BagWriter
+    from crane_wind_sim.bag.validate import validate
+
+    latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    params = {**LOCKSTEP, 'commands.timeout': 0.1, 'wind.timeout': 0.15, 'wind.stale_policy': 'zero'}
+    applied = {k: (interface.resolve(t.name, node=config.NODE_NAME), t.msgtype) for k, t in interface.APPLIED.items()}
+    with running(params, ros_domain_id) as h:
+        listen_outputs(h)
+        for topic, msgtype in applied.values():
+            h.listen(topic, msgtype, latched)
+        step(h, 2)
+        send(h, 'commands', commands([5.0, 0.05, 0.0, 0.0]))  # slew clamped to its top speed
+        send(h, 'wind_speed', wind_speed(7.0))
+        step(h, 3)  # ticks 2-4
+        send(h, 'joint_commands', joint_command(['luff'], position=[0.6]))
+        (ok,) = h.node.set_parameters([Parameter('air.density', value=1.4)])
+        assert ok.successful
+        step(h, 25)  # ticks 5-29: the velocity commands time out after 0.12 s, the wind after 0.17 s
+        h.until(lambda: len(h.received[applied['joint_commands'][0]]) >= 4, what='four applied joint messages')
+        pose = h.received[interface.resolve(interface.OUTPUTS['pose'].name)]
+        h.until(lambda: len(pose) >= 30, what='30 poses')
+
+        def stamped(key: str) -> list[tuple[int, Any]]:
+            topic, msgtype = applied[key]
+            msgs = h.messages(topic, msgtype)
+            return [((m.stamp if key == 'parameters' else m.header.stamp).sec * 10**9
+                     + (m.stamp if key == 'parameters' else m.header.stamp).nanosec, m) for m in msgs]
+
+        joints = stamped('joint_commands')
+        assert [t for t, _ in joints] == [0, 2 * DT_NS, 5 * DT_NS, 13 * DT_NS]
+        assert list(joints[0][1].velocity) == [0.0] * 4 and all(math.isnan(x) for x in joints[0][1].position)
+        top = config.to_sim_params({}).crane.limits[0].max_velocity
+        assert list(joints[1][1].velocity) == [top, 0.05, 0.0, 0.0]  # after clamping
+        luff = joints[2][1]
+        assert math.isnan(luff.velocity[2]) and luff.position[2] == 0.6
+        assert list(joints[3][1].velocity)[:2] == [0.0, 0.0]  # the dead-man timeout, 0.1 s after 0.02 s
+        winds = stamped('wind')
+        assert [(t, m.vector.x) for t, m in winds] == [(0, 0.0), (2 * DT_NS, 7.0), (18 * DT_NS, 0.0)]
+        events = stamped('parameters')
+        assert events[0][0] == 0 and len(events[0][1].new_parameters) == len(config.PARAMETERS)
+        assert [(t, [p.name for p in m.changed_parameters]) for t, m in events[1:]] == [(5 * DT_NS, ['air.density'])]
+
+        bag = tmp_path / 'applied'
+        with BagWriter(bag) as writer:
+            topics = [*applied.values(), *((interface.resolve(t.name), t.msgtype) for t in interface.OUTPUTS.values())]
+            for topic, msgtype in topics:
+                writer.add_topic(topic, msgtype)
+            for topic, _ in topics:
+                for i, data in enumerate(h.received[topic]):
+                    writer.write_raw(topic, i, data)
+    report = validate(bag)
+    assert report.time_base == 'applied'
+    assert report.parameter_changes == 1
+    assert report.reproduced, [q for q in report.quantities if q.max > 0.0]
+    assert all(q.max == 0.0 for q in report.quantities)
