@@ -429,10 +429,19 @@ def _validate_parser(sub: Any) -> None:
         description='Re-simulate from the inputs in the bag with the parameters recorded in it (then '
         '--params and -p on top), compare with the recorded load/pose (or --reference), rope/tension and '
         "joint_states, print RMS and maximum errors and the percentage variation of X (the paper's "
-        'Fig. 10), draw overlay plots, and exit 1 if a maximum error is above --tolerance percent of '
-        "its quantity's scale (2 on a bad bag or bad parameters).",
+        'Fig. 10), draw overlay plots, and exit 1 if a maximum error is above its limit (2 on a bad bag or '
+        'bad parameters). A bag recorded from the node with its ~/applied/* topics (record takes them by '
+        'default) replays exactly: the same inputs at the same ticks; others replay approximately, placed by '
+        'receive time, and the report says which. Scales: position against the swing (the largest '
+        'peak-to-peak range of the load relative to the boom tip, at least 1 mm), orientation in degrees '
+        'against the largest recorded rotation (at least 1 deg), tension against the weight m g, each joint '
+        'against its recorded range (at least 0.01). With --against GOLDEN the bag\'s recorded run is '
+        'compared with another recorded run on the same scales (taken from GOLDEN) instead.',
     )
     p.add_argument('bag', type=Path, help='the bag (from simulate, or recorded from the node)')
+    p.add_argument('--against', type=Path, default=None, metavar='GOLDEN',
+                   help='compare the recorded run with the run recorded in GOLDEN (a regression test of a '
+                   'controller against its golden bag) at the stamps both have; no re-simulation')
     p.add_argument('--params', action='append', type=Path, default=[], metavar='FILE',
                    help='ROS 2 parameter file applied over the recorded parameters, repeatable')
     p.add_argument('-p', '--param', action='append', default=[], metavar='NAME:=VALUE',
@@ -440,12 +449,22 @@ def _validate_parser(sub: Any) -> None:
     p.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE_PCT, metavar='PCT',
                    help="pass limit: each maximum error in percent of its quantity's scale "
                    f'(default: {DEFAULT_TOLERANCE_PCT:g})')
+    p.add_argument('--tolerance-position', type=float, default=None, metavar='M',
+                   help='pass limit of the position error in metres, instead of the percentage')
+    p.add_argument('--tolerance-angle', type=float, default=None, metavar='DEG',
+                   help='pass limit of the orientation error in degrees, instead of the percentage')
+    p.add_argument('--tolerance-tension', type=float, default=None, metavar='N',
+                   help='pass limit of the rope force error in newtons, instead of the percentage')
+    p.add_argument('--exact', action='store_true',
+                   help='pass only if the bag replays exactly and reproduces the run (position 1e-9 m, '
+                   'orientation 1e-7 deg, tension 1e-6 N, joints 1e-9)')
     p.add_argument('--reference', default=None, metavar='TOPIC',
                    help='compare against measured load poses on TOPIC (PoseStamped, PointStamped, ...) '
                    'instead of load/pose')
     p.add_argument('--time-base', choices=[x.replace(' ', '-') for x in TIME_BASES], default='auto',
-                   help='when the inputs take effect: log (log time is sim time), receive (recorded from '
-                   'the live node), bag-start (no simulator outputs); default: auto')
+                   help='when the inputs take effect: applied (the node\'s ~/applied/* topics: exact), log '
+                   '(log time is sim time), receive (recorded from the live node, approximate), bag-start '
+                   '(no simulator outputs); default: auto, applied where the bag allows it')
     p.add_argument('--namespace', default='/', help="the simulator node's namespace in the bag (default: /)")
     p.add_argument('--plots', type=Path, default=None, metavar='DIR',
                    help='directory of the overlay PNGs (default: <bag>_validation beside the bag)')
@@ -457,17 +476,27 @@ def _validate_parser(sub: Any) -> None:
 
 def validate(args: argparse.Namespace) -> int:
     """Validate a bag; print the report; return 0 if it passes, 1 if not."""
-    from .bag.validate import format_report
+    from .bag.validate import Tolerances, compare_runs, format_report
     from .bag.validate import validate as run_validation
 
+    tolerances = Tolerances(args.tolerance, args.tolerance_position, args.tolerance_angle, args.tolerance_tension)
     plots = None if args.no_plots else (args.plots or args.bag.parent / f'{args.bag.name}_validation')
-    report = run_validation(
-        args.bag, params=args.params, overrides=args.param, tolerance_pct=args.tolerance,
-        reference=args.reference, time_base=args.time_base.replace('-', ' '),
-        namespace=args.namespace, plots=plots, align_wind=not args.no_wind_alignment,
-        progress=lambda text: print(f'{PROG}: {text}', file=sys.stderr, flush=True),
-    )
+    if args.against is not None:
+        report = compare_runs(args.bag, args.against, params=args.params, overrides=args.param,
+                              tolerances=tolerances, namespace=args.namespace, plots=plots)
+    else:
+        report = run_validation(
+            args.bag, params=args.params, overrides=args.param, tolerances=tolerances,
+            reference=args.reference, time_base=args.time_base.replace('-', ' '),
+            namespace=args.namespace, plots=plots, align_wind=not args.no_wind_alignment,
+            progress=lambda text: print(f'{PROG}: {text}', file=sys.stderr, flush=True),
+        )
     print(format_report(report))
+    if args.exact and not report.reproduced:
+        print(f'{PROG}: validate --exact: the bag did not replay exactly'
+              + ('' if report.exact_inputs else f' ({report.why_approximate or "approximate time base"})'),
+              file=sys.stderr)
+        return 1
     return 0 if report.passed else 1
 
 

@@ -133,7 +133,7 @@ class Tolerances(NamedTuple):
         """Return the largest error a quantity of a kind may have, and how it was chosen."""
         absolute = {'position': self.position_m, 'orientation': self.angle_deg, 'tension': self.tension_n}.get(kind)
         if absolute is not None:
-            return absolute, f'{absolute:g} {unit} (absolute)'
+            return absolute, 'absolute'
         return self.percent / 100.0 * scale, f'{self.percent:g} % of the scale'
 
 

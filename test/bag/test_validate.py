@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from typing import TYPE_CHECKING, Any
 
@@ -20,7 +21,7 @@ from crane_wind_sim.bag import (
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from crane_wind_sim.bag.qos import dump_qos
 from crane_wind_sim.bag.shipped import GOLDEN_BAGS
-from crane_wind_sim.bag.validate import _variation, validate
+from crane_wind_sim.bag.validate import Tolerances, _variation, compare_runs, validate
 from crane_wind_sim.cli import main
 from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
@@ -264,3 +265,136 @@ def test_live_wind_inputs_are_aligned_to_the_node_load_wind(tunnel_run: Path, tm
     assert unaligned.aligned == 0
     assert unaligned.wind_ticks is not None and unaligned.wind_ticks[0] > 0
     assert max(q.max for q in unaligned.quantities) > 0.0
+
+
+# Scales that mean something, exact replays, comparing two runs ----------------------------
+
+GOLDEN_CYCLE = share_path('bags', GOLDEN_BAGS['paper-crane-cycle'])
+
+
+def altered_poses(src: Path, dst: Path, change: Any) -> Path:
+    """Copy a bag with every load/pose changed by change(pose message) (in place)."""
+    def times(_topic: str, t: int, _data: bytes) -> int:
+        return t
+
+    copy_bag(src, dst, times=times)
+    rewritten = dst.parent / f'{dst.name}_altered'
+    info = bag_info(dst)
+    with BagWriter(rewritten, custom_data=info.custom_data) as writer:
+        for t in info.topics:
+            writer.add_topic(t.topic, t.msgtype, qos=dump_qos(t.qos))
+        for m in read_raw(dst, topics={t.topic: t.msgtype for t in info.topics}):
+            data = m.data
+            if m.topic == '/load/pose':
+                msg = TYPESTORE.deserialize_cdr(data, m.msgtype)
+                change(msg)
+                data = TYPESTORE.serialize_cdr(msg, m.msgtype)
+            writer.write_raw(m.topic, m.time_ns, bytes(data))
+    return rewritten
+
+
+def shift(dx: float) -> Any:
+    """Return a change that moves a pose by dx along world x, m."""
+    def change(msg: Any) -> None:
+        msg.pose.position.x += dx
+    return change
+
+
+def twist(deg: float) -> Any:
+    """Return a change that turns a pose's orientation by deg about world z."""
+    h = math.radians(deg) / 2.0
+    qz = (math.cos(h), 0.0, 0.0, math.sin(h))  # w, x, y, z
+
+    def change(msg: Any) -> None:
+        o = msg.pose.orientation
+        w, x, y, z = qz
+        o.w, o.x, o.y, o.z = (w * o.w - z * o.z, w * o.x - z * o.y, w * o.y + z * o.x, w * o.z + z * o.w)
+    return change
+
+
+def quantity(report: Any, name: str) -> Any:
+    """Return the report's quantity of a name."""
+    (q,) = [q for q in report.quantities if q.name == name]
+    return q
+
+
+def test_position_is_judged_on_the_swing_and_rejects_a_5_cm_shift(tmp_path: Path) -> None:
+    """The crane cycle slews the load by metres; its swing about the tip is the scale, so 5 cm fails at 1 %."""
+    report = validate(GOLDEN_CYCLE)
+    position = quantity(report, 'position')
+    travel = np.ptp(np.array([[m.msg.pose.position.x, m.msg.pose.position.y] for m in read_messages(
+        GOLDEN_CYCLE, topics={'/load/pose': 'geometry_msgs/msg/PoseStamped'})]), axis=0).max()
+    assert 1.0 < position.scale < travel / 2.0  # the swing, not the travel with the slew
+    assert 'swing' in position.scale_is
+    bag = altered_poses(GOLDEN_CYCLE, tmp_path / 'shifted', shift(0.05))
+    shifted = validate(bag)
+    moved = quantity(shifted, 'position')
+    assert moved.max == pytest.approx(0.05, rel=1e-6)
+    assert not moved.passed and not shifted.passed
+    assert all(q.passed for q in shifted.quantities if q.name != 'position')
+    assert validate(bag, tolerances=Tolerances(position_m=0.06)).passed
+
+
+def test_orientation_is_judged_in_degrees_and_rejects_a_2_degree_twist(tmp_path: Path) -> None:
+    """A 2 deg turn of every recorded orientation fails at the default 1 % (any rotation is at most 180 deg)."""
+    bag = altered_poses(GOLDEN_CYCLE, tmp_path / 'twisted', twist(2.0))
+    twisted = validate(bag)
+    turned = quantity(twisted, 'orientation')
+    assert turned.unit == 'deg'
+    assert turned.max == pytest.approx(2.0, rel=1e-6)
+    assert not twisted.passed
+    assert quantity(twisted, 'position').passed
+    assert validate(bag, tolerances=Tolerances(angle_deg=2.5)).passed
+
+
+def test_tension_is_judged_against_the_weight(tunnel_run: Path) -> None:
+    """The tension's scale is m g of the recorded parameters."""
+    report = validate(tunnel_run)
+    tension = quantity(report, 'tension')
+    assert tension.scale == pytest.approx(0.133 * 9.81, rel=1e-12)
+    assert tension.limit == pytest.approx(0.01 * 0.133 * 9.81, rel=1e-12)
+
+
+def test_offline_bags_replay_exactly_and_say_so(tunnel_run: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A bag of simulate is an exact replay, reproduced; --exact passes on it."""
+    report = validate(tunnel_run)
+    assert report.exact_inputs and report.reproduced
+    assert main(['validate', str(tunnel_run), '--no-plots', '--exact']) == 0
+    assert 'exact replay: the run reproduced' in capsys.readouterr().out
+
+
+def test_bags_without_applied_topics_replay_approximately_and_say_so(
+    tunnel_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A live bag without ~/applied/* takes receive times, says approximate, and --exact fails it."""
+    live = copy_bag(tunnel_run, tmp_path / 'live', times=receive_times(tunnel_run),
+                    custom={**read_custom_data(tunnel_run), SOURCE_KEY: 'record', LOG_TIME_KEY: 'receive'})
+    report = validate(live)
+    assert report.time_base == 'receive'
+    assert not report.exact_inputs and not report.reproduced
+    assert 'no ~/applied/* topics' in report.why_approximate
+    assert main(['validate', str(live), '--no-plots', '--exact']) == 1
+    captured = capsys.readouterr()
+    assert 'approximate replay: inputs placed by their receive times (no ~/applied/* topics in the bag)' in captured.out
+    assert 'did not replay exactly' in captured.err
+
+
+def test_absolute_tolerances_must_be_finite_and_non_negative(tunnel_run: Path) -> None:
+    """A NaN, infinite or negative tolerance is a BagError naming it."""
+    for bad in (math.nan, math.inf, -1.0):
+        with pytest.raises(BagError, match='tolerance position_m must be a finite non-negative number'):
+            validate(tunnel_run, tolerances=Tolerances(position_m=bad))
+
+
+def test_against_compares_two_recorded_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """validate A --against B: a run against itself is exact; against a copy shifted 5 cm it fails on position."""
+    same = compare_runs(GOLDEN_CYCLE, GOLDEN_CYCLE)
+    assert same.passed and all(q.max == 0.0 for q in same.quantities)
+    assert quantity(same, 'position').scale == quantity(validate(GOLDEN_CYCLE), 'position').scale
+    shifted = altered_poses(GOLDEN_CYCLE, tmp_path / 'shifted', shift(0.05))
+    assert main(['validate', str(shifted), '--against', str(GOLDEN_CYCLE), '--no-plots']) == 1
+    out = capsys.readouterr().out
+    assert f'against {GOLDEN_CYCLE}' in out
+    assert re.search(r'^position .* FAIL$', out, re.MULTILINE)
+    assert main(['validate', str(shifted), '--against', str(GOLDEN_CYCLE), '--no-plots',
+                 '--tolerance-position', '0.051']) == 0
