@@ -22,12 +22,10 @@ the bag offline from its inputs and compares (report printed, overlays in
 OUT/live-crane-cycle_validation/), and ``plot`` draws it (OUT/live-crane-cycle_plots/). Each
 process's output is in OUT/live-crane-cycle_logs/.
 
-The validation's tolerance is DEMO_TOLERANCE_PCT, not validate's 1 %: from receive times,
-validate places the wind exactly (the node's load/wind shows its tick) but each joint command
-only within a tick or so of the one at which the node applied it, more on a loaded machine
-(the node makes up late ticks in a row, taking no input between them). A luff or winch command
-one tick off steps the tip's vertical acceleration a tick early or late, and the rope tension
-with it by m a_tip (1200 kg x 0.45 m/s^2 = 540 N, 4 % of its peak) for that tick.
+The validation is exact: the recorder takes the node's ~/applied/* topics (what each tick fed
+the physics, from the first tick on), so validate replays the same inputs at the same ticks and
+the demo passes only if the re-simulation reproduces the live run (validate's EXACT_LIMITS:
+position 1e-9 m, tension 1e-6 N), however busy the machine was.
 
 The domain: ROS_DOMAIN_ID if set, else a free one (crane_wind_sim.ros.launch.isolated_domain),
 printed so that RViz or Foxglove can join it; discovery stays on this machine unless
@@ -58,8 +56,6 @@ NAME = 'live-crane-cycle'
 WIND_OFFSET_S = 510.0
 """Where the wind starts in the anemometer bag, s: the stretch of the record (12:53:30 on) that
 the offline paper-crane-cycle scenario is made from, gusts up to 18 m/s."""
-DEMO_TOLERANCE_PCT = 5.0
-"""validate's pass limit for the live bag, percent of each quantity's scale (see the module doc)."""
 TAIL_S = 1.0
 """Sim time recorded after the cycle and the wind end, s."""
 _S = 1_000_000_000
@@ -89,6 +85,7 @@ class DemoResult(NamedTuple):
     validation: Path
     logs: Path
     passed: bool
+    """The bag replayed exactly and reproduced the live run."""
     report: str
     domain_id: int
     wall_s: float
@@ -212,10 +209,10 @@ def run(options: DemoOptions = DemoOptions(), *, log: Callable[[str], None] = pr
     from .plot import plot_bag
 
     log(f'validating {bag} (re-simulating it offline from its inputs)')
-    report = validate(bag, plots=validation, tolerance_pct=DEMO_TOLERANCE_PCT)
+    report = validate(bag, plots=validation)
     text = format_report(report)
     plots = plot_bag(bag, plots_dir)
-    return DemoResult(bag, plots, validation, logs, report.passed, text, domain, time.monotonic() - started)
+    return DemoResult(bag, plots, validation, logs, report.reproduced, text, domain, time.monotonic() - started)
 
 
 def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str, str], domain: int,
@@ -310,11 +307,11 @@ def summary(result: DemoResult) -> list[str]:
         f'bag          {result.bag}  (recorded from the live node; Foxglove opens it, ros2 bag play plays it)',
         f'plots        {result.plots[0].parent}  ({len(result.plots)} PNGs: the load path, time series)'
         if result.plots else 'plots        none',
-        f'validation   {result.validation}  ({"passed" if result.passed else "FAILED"} at '
-        f'{DEMO_TOLERANCE_PCT:g} %: the bag re-simulated offline from its inputs, overlays)',
+        f'validation   {result.validation}  ({"reproduced exactly" if result.passed else "NOT reproduced"}: '
+        'the bag re-simulated offline from its applied inputs, overlays)',
         f'logs         {result.logs}  (one per process)',
         f'took {result.wall_s:.0f} s on ROS domain {result.domain_id}',
     ]
 
 
-__all__ = ['DEMO_TOLERANCE_PCT', 'NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run', 'summary']
+__all__ = ['NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run', 'summary']

@@ -10,6 +10,7 @@ import pytest
 
 from crane_wind_sim.bag import bag_info
 from crane_wind_sim.bag.validate import format_report, validate
+from crane_wind_sim.control import PAPER_CYCLE
 from crane_wind_sim.demo import NAME
 
 CYCLE_S = 40.0
@@ -23,22 +24,17 @@ def command() -> list[str]:
 
 @pytest.mark.slow
 def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
-    """Node, player, cycle publisher and recorder over DDS: a validated bag, plots and logs (about 100 s).
+    """Node, player, cycle publisher and recorder over DDS, at full speed: the bag replays exactly (about 60 s).
 
-    The run's own verdict (exit 0, or 1 if validate found an error above the demo's 5 %) depends
-    on how busy the machine was; what cannot depend on it is checked here: the bag holds the whole
-    cycle and the wind, and its joints and load path re-simulate within 1 %.
-
-    At half real time (--rate 0.5): validate places a live bag's commands by when the recorder
-    received them, and this virtual machine takes a process's CPU away for up to tens of ms
-    (benchmarks/node_bench.py measures it), which at full speed moves a command by up to five
-    ticks in a bad run (load path 1-2 % off) and at half speed by half as many.
+    validate takes the node's ~/applied/* topics from the bag, so its re-simulation reproduces
+    the live run to validate's exact limits however the machine's CPU was shared out.
     """
     out = tmp_path / 'out'
-    result = subprocess.run([*command(), 'demo', '--rate', '0.5', '--out', str(out)], capture_output=True, text=True,
+    result = subprocess.run([*command(), 'demo', '--out', str(out)], capture_output=True, text=True,
                             timeout=900, check=False, stdin=subprocess.DEVNULL)
-    assert result.returncode in (0, 1), result.stderr[-4000:]
+    assert result.returncode == 0, (result.stdout[-4000:], result.stderr[-4000:])
     assert f'validate {out / NAME}' in result.stdout
+    assert 'exact replay: the run reproduced' in result.stdout
     for where in ('bag', 'plots', 'validation', 'logs'):
         assert f'crane-wind-sim: {where} ' in result.stderr, result.stderr[-2000:]
 
@@ -48,6 +44,8 @@ def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
     assert counts['/joint_commands'] >= 0.9 * CYCLE_S * 20  # the cycle publisher's 20 Hz
     assert counts['/load/pose'] >= 0.9 * CYCLE_S * 100  # the node's 100 Hz
     assert counts['/crane_wind_sim/markers'] > 0
+    # The first tick, then each move's start and stop.
+    assert counts['/crane_wind_sim/applied/joint_commands'] >= 1 + 2 * len(PAPER_CYCLE)
     assert len(list((out / f'{NAME}_plots').glob('*.png'))) == 4
     assert list((out / f'{NAME}_validation').glob('*.png'))
     logs = sorted(p.stem for p in (out / f'{NAME}_logs').glob('*.log'))
@@ -55,12 +53,11 @@ def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
 
     report = validate(bag)
     text = format_report(report)
+    assert report.time_base == 'applied', text
     assert report.duration_s >= CYCLE_S, text
-    robust = [q for q in report.quantities if q.name == 'position' or q.name.startswith('joint ')]
-    assert len(robust) == 5, text
-    assert all(q.percent <= 1.0 for q in robust), text
-    differ, ticks = report.wind_ticks or (0, 0)
-    assert ticks >= 0.9 * CYCLE_S * 100 and differ <= 0.02 * ticks, text
+    assert report.reproduced, text
+    by_name = {q.name: q for q in report.quantities}
+    assert by_name['position'].max <= 1e-9 and by_name['tension'].max <= 1e-6, text
 
 
 def test_demo_offline_simulates_and_plots(tmp_path: Path) -> None:

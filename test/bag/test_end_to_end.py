@@ -1,24 +1,36 @@
-"""The node fed by ``play`` from the anemometer bag, recorded by ``record``, passes ``validate``."""
+"""The node fed by ``play`` from the anemometer bag, recorded by ``record``, passes ``validate``.
+
+And replays exactly: a live node under CPU load, real gusts, commands at irregular times from
+another process, runtime parameter changes, at real time or as fast as possible, with fused
+anemometers and stale wind: validate's re-simulation reproduces it to the bit.
+"""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import time
 from typing import TYPE_CHECKING
 
+import pytest
 import yaml
+from rcl_interfaces.srv import SetParameters
+from rclpy.parameter import Parameter
 
 from crane_wind_sim.bag.keys import PARAMS_KEY
-from crane_wind_sim.bag.shipped import ANEMOMETER_BAG
+from crane_wind_sim.bag.shipped import ANEMOMETER_BAG, CRANE_GUSTS_BAG
 from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.resources import share_path
 
-from .ros_support import Command, probe
+from .ros_support import ROOT, Command, Probe, probe
 from .test_record import snapshot_count
+from .test_validate import altered_poses, copy_bag, shift, twist
 
 if TYPE_CHECKING:
     from pathlib import Path
 
 TUNNEL = share_path('msg_config', 'paper_wind_tunnel.yaml')
+CRANE = share_path('msg_config', 'paper_crane.yaml')
 PLAYED_S = 5.0
 
 
@@ -62,11 +74,113 @@ def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> N
     assert rec_code == 0, rec_err
     assert node_code == 0, node_err
 
-    report = validate(bag)
+    report = validate(bag, time_base='receive')  # the approximate path; auto takes ~/applied/*
     text = format_report(report)
-    assert report.time_base == 'receive', text
+    assert report.time_base == 'receive' and not report.exact_inputs, text
+    assert 'approximate replay' in text
     assert report.inputs >= 0.9 * PLAYED_S * 20, text
     assert report.passed, text
     differ, ticks = report.wind_ticks or (0, 0)
     assert ticks > 0.9 * PLAYED_S * 100
     assert differ <= 0.01 * ticks, text
+
+
+SETUPS = {
+    'real time at 100 Hz': {
+        'params': ['-p', 'wind.timeout:=0.3', '-p', 'wind.stale_policy:=zero'],
+        'play': [],
+        'commander': [],
+        'record': [],
+    },
+    'as fast as possible at 250 Hz, fused anemometers': {
+        'params': ['-p', 'rate_hz:=250.0', '-p', 'real_time_factor:=0.0', '-p', 'wind.timeout:=0.3',
+                   '-p', 'wind.stale_policy:=zero', '-p', 'anemometers.topics:=[/mast/wind]',
+                   '-p', 'anemometers.types:=[velocity]', '-p', 'anemometers.heights:=[12.0]'],
+        'play': ['--remap', '/wind/velocity:=/mast/wind'],
+        'commander': ['--wind-speed'],
+        # Not every output: as fast as possible the node makes ~25 times more than in real time.
+        'record': ['/load/pose', '/rope/tension', '/joint_states', '/crane/boom_tip', '/joint_commands',
+                   '/wind/speed', '/mast/wind', '/crane_wind_sim/applied/joint_commands',
+                   '/crane_wind_sim/applied/wind', '/crane_wind_sim/applied/parameters', '/parameter_events'],
+    },
+}
+
+
+def set_parameters(p: Probe, **values: float) -> None:
+    """Set the node's parameters over its service; assert they were taken."""
+    client = p.node.create_client(SetParameters, '/crane_wind_sim/set_parameters')
+    p.until(client.service_is_ready, what='the parameter service')
+    request = SetParameters.Request(parameters=[Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
+                                                for k, v in values.items()])
+    future = client.call_async(request)
+    p.until(future.done, what='the parameter service to answer')
+    assert all(r.successful for r in future.result().results), future.result()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('setup', sorted(SETUPS))
+def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> None:
+    """Under CPU load, with real gusts, irregular commands and runtime changes, validate reproduces the live run.
+
+    The same bag with the pose moved by 5 cm or twisted by 2 deg fails; without the applied topics
+    it validates approximately and says so.
+    """
+    s = SETUPS[setup]
+    bag = tmp_path / 'live'
+    busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'], stdin=subprocess.DEVNULL)
+    node = Command(['--ros-args', '--params-file', str(CRANE), *s['params']], module='crane_wind_sim.ros.node')
+    recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.5', *s['record']])
+    player = Command(['play', str(share_path('bags', CRANE_GUSTS_BAG)), '--start-offset', '510',
+                      '--playback-duration', '4', '--start-paused', *s['play']])
+    commander = None
+    try:
+        with probe() as p:
+            p.until(lambda: p.publishers('/load/pose') and p.subscribers('/load/pose'), what='the node and the recorder')
+            p.until(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
+            commander = subprocess.Popen(
+                [sys.executable, '-m', 'test.bag.irregular_commands', '--seed', '7', '--count', '60', *s['commander']],
+                cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            )
+            p.trigger('/crane_wind_sim_player/resume')
+            time.sleep(1.5)
+            set_parameters(p, air__density=1.4)
+            time.sleep(1.0)
+            set_parameters(p, load__drag_coefficient=1.3)
+            time.sleep(0.5)
+            set_parameters(p, commands__timeout=0.2)
+            _, err = commander.communicate(timeout=60)
+            assert commander.returncode == 0, err
+            code, _, err = player.wait()
+            assert code == 0, err
+            time.sleep(0.5)  # the stale policy takes the wind to calm
+            flushed = snapshot_count(bag)
+            p.until(lambda: snapshot_count(bag) > flushed, what='a flush after the inputs')
+    finally:
+        busy.kill()
+        busy.wait()
+        if commander is not None and commander.poll() is None:
+            commander.kill()
+        player.stop()
+        rec_code, _, rec_err = recorder.stop()
+        node_code, _, node_err = node.stop()
+    assert rec_code == 0, rec_err
+    assert node_code == 0, node_err
+
+    report = validate(bag)
+    text = format_report(report)
+    assert report.time_base == 'applied', text
+    assert report.parameter_changes == 3, text
+    assert report.reproduced and report.passed, text
+    assert 'exact replay: the run reproduced' in text
+    position = next(q for q in report.quantities if q.name == 'position')
+    assert position.samples > 100 and position.max <= 1e-9, text
+
+    shifted = validate(altered_poses(bag, tmp_path / 'shifted', shift(0.05)))
+    assert not shifted.passed, format_report(shifted)
+    twisted = validate(altered_poses(bag, tmp_path / 'twisted', twist(2.0)))
+    assert not twisted.passed, format_report(twisted)
+    if setup == 'real time at 100 Hz':  # the fused run has no receive-time replay
+        plain = copy_bag(bag, tmp_path / 'plain', times=lambda topic, t, _d: None if '/applied/' in topic else t)
+        approximate = validate(plain)
+        assert approximate.time_base == 'receive' and not approximate.exact_inputs
+        assert 'approximate replay: inputs placed by their receive times' in format_report(approximate)
