@@ -29,31 +29,48 @@ class Topic(NamedTuple):
     qos: str
     """'sensor' (best effort, depth 5), 'command' (reliable, depth 10), 'output' (reliable, depth
     10) or 'applied' (reliable, transient local, depth APPLIED_DEPTH)."""
+    meaning: str = ''
+    """What it carries, for the interface table (docs/interface.md)."""
 
 
 INPUTS: dict[str, Topic] = {
-    'wind_speed': Topic('wind/speed', 'std_msgs/msg/Float64', 'sensor'),
-    'wind_velocity': Topic('wind/velocity', 'geometry_msgs/msg/Vector3Stamped', 'sensor'),
-    'joint_commands': Topic('joint_commands', 'sensor_msgs/msg/JointState', 'command'),
-    'commands': Topic('~/commands', 'std_msgs/msg/Float64MultiArray', 'command'),
+    'wind_speed': Topic('wind/speed', 'std_msgs/msg/Float64', 'sensor',
+                        'wind speed at the anemometer, m/s, towards `wind.direction`'),
+    'wind_velocity': Topic('wind/velocity', 'geometry_msgs/msg/Vector3Stamped', 'sensor',
+                           'wind vector at the anemometer, m/s, in `frame_id` (an empty frame_id is taken as it)'),
+    'joint_commands': Topic('joint_commands', 'sensor_msgs/msg/JointState', 'command',
+                            'any of slew, telescope, luff, winch: a velocity entry commands velocity, a position '
+                            'entry sets a target (NaN for the unused one)'),
+    'commands': Topic('~/commands', 'std_msgs/msg/Float64MultiArray', 'command',
+                      'four entries in joint order, velocity or position per `command_interface`'),
 }
 
 OUTPUTS: dict[str, Topic] = {
-    'pose': Topic('load/pose', 'geometry_msgs/msg/PoseStamped', 'output'),
-    'odom': Topic('load/odom', 'nav_msgs/msg/Odometry', 'output'),
-    'bryant_angles': Topic('load/bryant_angles', 'geometry_msgs/msg/Vector3Stamped', 'output'),
-    'tension': Topic('rope/tension', 'geometry_msgs/msg/WrenchStamped', 'output'),
-    'joint_states': Topic('joint_states', 'sensor_msgs/msg/JointState', 'output'),
-    'boom_tip': Topic('crane/boom_tip', 'geometry_msgs/msg/PointStamped', 'output'),
-    'wind': Topic('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output'),
-    'wind_force': Topic('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output'),
-    'effective_area': Topic('load/effective_area', 'std_msgs/msg/Float64', 'output'),
+    'pose': Topic('load/pose', 'geometry_msgs/msg/PoseStamped', 'output',
+                  "the load's centre of mass and orientation, in `frame_id`"),
+    'odom': Topic('load/odom', 'nav_msgs/msg/Odometry', 'output',
+                  "the same with the twist in the load's frame (`load_frame_id`)"),
+    'bryant_angles': Topic('load/bryant_angles', 'geometry_msgs/msg/Vector3Stamped', 'output',
+                           'Bryant angles (psi, theta, phi), rad'),
+    'tension': Topic('rope/tension', 'geometry_msgs/msg/WrenchStamped', 'output',
+                     "the rope's force on the load, world frame, N"),
+    'joint_states': Topic('joint_states', 'sensor_msgs/msg/JointState', 'output',
+                          'joint positions and velocities; the winch effort is the tension'),
+    'boom_tip': Topic('crane/boom_tip', 'geometry_msgs/msg/PointStamped', 'output', "the rope's upper end"),
+    'wind': Topic('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output', 'the wind at the load (after the height profile)'),
+    'wind_force': Topic('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output', 'the wind force of eq. 14, N'),
+    'effective_area': Topic('load/effective_area', 'std_msgs/msg/Float64', 'output',
+                            'the area of eq. 15 across the wind, m^2'),
 }
 
 APPLIED: dict[str, Topic] = {
-    'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied'),
-    'wind': Topic('~/applied/wind', 'geometry_msgs/msg/Vector3Stamped', 'applied'),
-    'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied'),
+    'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied',
+                            'per joint the velocity command (after clamping and the dead-man timeout) or the '
+                            'position target in force, NaN for the other'),
+    'wind': Topic('~/applied/wind', 'geometry_msgs/msg/Vector3Stamped', 'applied',
+                  'the wind fed to the physics: after fusion and the stale policy, before the height profile'),
+    'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied',
+                        'every parameter at the first tick, then each runtime change at the tick that takes it'),
 }
 """What the node applied, sent at each tick at which it changes, stamped with that tick's start.
 

@@ -46,7 +46,8 @@ Rgba = tuple[float, float, float, float]
 _T = TYPESTORE.types
 _M = _T['visualization_msgs/msg/Marker']
 
-TOPIC = Topic('~/markers', 'visualization_msgs/msg/MarkerArray', 'output')
+TOPIC = Topic('~/markers', 'visualization_msgs/msg/MarkerArray', 'output',
+              'the crane, rope, load, wind and tension drawn for RViz and Foxglove, at `markers.rate_hz`')
 """The markers' topic (/crane_wind_sim/markers in the root namespace)."""
 
 

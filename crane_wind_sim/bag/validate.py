@@ -806,8 +806,7 @@ def _pose_quantities(
     return _variation(t, sim.position[:, 0], rec_p[:, 0])
 
 
-def _tension_quantity(sim_f: np.ndarray, rec_f: np.ndarray, mass: float, tol: Tolerances) -> Quantity:
-    weight = mass * 9.81
+def _tension_quantity(sim_f: np.ndarray, rec_f: np.ndarray, weight: float, tol: Tolerances) -> Quantity:
     return _quantity('tension', 'N', np.linalg.norm(sim_f - rec_f, axis=1), weight,
                      f'the load\'s weight m g = {weight:.4g} N', tol)
 
@@ -836,7 +835,7 @@ def _tip_at(series: dict[str, _Series], stamps: np.ndarray, fallback: np.ndarray
     return tips.values[rows]
 
 
-def _compare(bag: Path, run: _Run, series: dict[str, _Series], *, dt_ns: int, mass: float,
+def _compare(bag: Path, run: _Run, series: dict[str, _Series], *, dt_ns: int, weight: float,
              reference: str | None, pose_topic: str, tol: Tolerances) -> _Compared:
     quantities: list[Quantity] = []
     overlays: dict[str, Any] = {}
@@ -862,7 +861,7 @@ def _compare(bag: Path, run: _Run, series: dict[str, _Series], *, dt_ns: int, ma
     if (tension := series.get('tension')) is not None:
         rows = _rows_at(bag, 'rope/tension', run.time_ns, tension.time_ns, dt_ns)
         sim_f = run.force[rows]
-        quantities.append(_tension_quantity(sim_f, tension.values, mass, tol))
+        quantities.append(_tension_quantity(sim_f, tension.values, weight, tol))
         overlays['tension'] = (tension.time_ns * 1e-9, np.linalg.norm(sim_f, axis=1),
                                np.linalg.norm(tension.values, axis=1))
     if (joints := series.get('joints')) is not None:
@@ -984,7 +983,8 @@ def validate(
         progress(f're-simulating {duration_ns * 1e-9:.2f} s of {bag} ({count} inputs, time base {plan.base})')
     run, invalid, changes = _resimulate(plan, duration_ns=duration_ns)
     pose_topic = resolve(OUTPUTS['pose'].name, namespace=namespace)
-    result = _compare(bag, run, series, dt_ns=dt_ns, mass=sim_params.load.mass, reference=reference,
+    weight = sim_params.load.mass * sim_params.gravity
+    result = _compare(bag, run, series, dt_ns=dt_ns, weight=weight, reference=reference,
                       pose_topic=pose_topic, tol=tol)
     files = _draw(plots, result, bag.name)
     return Report(
@@ -1061,7 +1061,7 @@ def compare_runs(
     if (m := shared('tension')) is not None:
         stamps, ia, ib = m
         a, b = got['tension'].values[ia], want['tension'].values[ib]
-        quantities.append(_tension_quantity(a, b, sim_params.load.mass, tol))
+        quantities.append(_tension_quantity(a, b, sim_params.load.mass * sim_params.gravity, tol))
         overlays['tension'] = (stamps * 1e-9, np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1))
     if (m := shared('joints')) is not None:
         stamps, ia, ib = m
