@@ -422,7 +422,8 @@ def _ros_errors() -> Iterator[None]:
 
 
 def _validate_parser(sub: Any) -> None:
-    from .bag.validate import DEFAULT_TOLERANCE_PCT, TIME_BASES
+    from .bag.compare import DEFAULT_TOLERANCE_PCT
+    from .bag.validate import TIME_BASES
 
     p = sub.add_parser(
         'validate', help="re-simulate a bag from its inputs and compare with its recorded outputs",
@@ -476,7 +477,8 @@ def _validate_parser(sub: Any) -> None:
 
 def validate(args: argparse.Namespace) -> int:
     """Validate a bag; print the report; return 0 if it passes, 1 if not."""
-    from .bag.validate import Tolerances, compare_runs, format_report
+    from .bag.compare import Tolerances
+    from .bag.validate import compare_runs, format_report
     from .bag.validate import validate as run_validation
 
     tolerances = Tolerances(args.tolerance, args.tolerance_position, args.tolerance_angle, args.tolerance_tension)

@@ -10,7 +10,7 @@ import numpy as np
 from ..core import JOINT_NAMES
 
 if TYPE_CHECKING:
-    from .validate import Variation
+    from .compare import Variation
 
 _DPI = 110
 

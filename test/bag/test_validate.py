@@ -21,7 +21,8 @@ from crane_wind_sim.bag import (
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from crane_wind_sim.bag.qos import dump_qos
 from crane_wind_sim.bag.shipped import GOLDEN_BAGS
-from crane_wind_sim.bag.validate import Tolerances, _variation, compare_runs, validate
+from crane_wind_sim.bag.compare import Tolerances, variation
+from crane_wind_sim.bag.validate import compare_runs, validate
 from crane_wind_sim.cli import main
 from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
@@ -107,7 +108,7 @@ def test_plots_and_report(tunnel_run: Path, tmp_path: Path) -> None:
 
 def test_fig10_variation_definition() -> None:
     """dX = 100 (X_sim - X_rec) / X_rec, leaving out |X_rec| < 1 % of its peak."""
-    v = _variation(np.array([1e9, 2e9, 3e9, 4e9]), np.array([0.0, 1.1, 1.8, 5.0]), np.array([0.0, 1.0, 2.0, 0.001]))
+    v = variation(np.array([1e9, 2e9, 3e9, 4e9]), np.array([0.0, 1.1, 1.8, 5.0]), np.array([0.0, 1.0, 2.0, 0.001]))
     np.testing.assert_allclose(v.percent, [10.0, -10.0])
     np.testing.assert_allclose(v.time_s, [2.0, 3.0])
     assert v.left_out == 2
@@ -398,3 +399,26 @@ def test_against_compares_two_recorded_runs(tmp_path: Path, capsys: pytest.Captu
     assert re.search(r'^position .* FAIL$', out, re.MULTILINE)
     assert main(['validate', str(shifted), '--against', str(GOLDEN_CYCLE), '--no-plots',
                  '--tolerance-position', '0.051']) == 0
+
+
+def test_malformed_applied_inputs_are_a_bag_error(tmp_path: Path) -> None:
+    """An applied joint with both a velocity and a position, or a NaN applied wind, is named with its topic."""
+    from crane_wind_sim.core import Applied
+    from crane_wind_sim.interface import applied_messages, parameter_event
+
+    good = Applied((0.0,) * 4, (math.nan,) * 4, (0.0, 0.0, 0.0))
+    for bad, match in (
+        (good._replace(position=(0.5, math.nan, math.nan, math.nan)), 'applied slew: velocity 0.0 and position 0.5'),
+        (good._replace(wind=(math.nan, 0.0, 0.0)), 'applied wind is not finite'),
+    ):
+        joints, wind = applied_messages(bad, 0)
+        event = parameter_event(0, '/crane_wind_sim', {'rate_hz': ('double', 100.0)}, first=True)
+        path = tmp_path / f'bad{len(list(tmp_path.iterdir()))}'
+        with BagWriter(path) as writer:
+            for topic, message in (('/crane_wind_sim/applied/joint_commands', joints),
+                                   ('/crane_wind_sim/applied/wind', wind),
+                                   ('/crane_wind_sim/applied/parameters', event)):
+                writer.add_topic(topic, message.__msgtype__)
+                writer.write(topic, 0, message)
+        with pytest.raises(BagError, match=match):
+            validate(path)
