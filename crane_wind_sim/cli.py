@@ -311,7 +311,7 @@ def _record_parser(sub: Any) -> None:
         'loses at most the messages of its last flush interval: recover the rest with --recover BAG.',
     )
     p.add_argument('topics', nargs='*', metavar='TOPIC',
-                   help="absolute topic names (default: the node's inputs, outputs and applied inputs, /clock, /diagnostics, /parameter_events)")
+                   help="absolute topic names (default: the node's inputs, outputs and applied inputs, /clock, /diagnostics)")
     p.add_argument('-a', '--all', action='store_true', dest='all_topics',
                    help='record every published topic (but /rosout and /parameter_events)')
     p.add_argument('-o', '--output', '--out', type=Path, default=None, metavar='BAG', dest='output',

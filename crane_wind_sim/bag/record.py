@@ -2,7 +2,7 @@
 
 What is recorded:
     The selected topics (default: the simulator node's inputs, outputs and applied inputs, plus
-    ``/clock``, ``/diagnostics`` and ``/parameter_events``), each from the moment a publisher of it appears in the ROS graph (polled
+    ``/clock`` and ``/diagnostics``), each from the moment a publisher of it appears in the ROS graph (polled
     every :data:`DISCOVERY_PERIOD_S`); a topic with no publisher is never subscribed, so that
     its QoS and type can be taken from the publishers. Messages are taken as raw CDR and stored
     unchanged. Types come from the graph and must be ROS 2 Jazzy types (rosbags' Jazzy store);
@@ -81,7 +81,7 @@ DISCOVERY_PERIOD_S = 0.1
 """How often the graph is polled for new publishers, s."""
 SUBSCRIPTION_DEPTH = 100
 """Keep-last depth of the recorder's subscriptions."""
-EXTRA_TOPICS = ('/clock', '/diagnostics', '/parameter_events')
+EXTRA_TOPICS = ('/clock', '/diagnostics')
 """Recorded by default besides the node's inputs, outputs and applied inputs, if published."""
 NOT_WITH_ALL = ('/rosout', '/parameter_events')
 """Left out of ``all_topics`` recordings (ROS's own logging and parameter traffic)."""
@@ -122,7 +122,7 @@ class RecordSummary(NamedTuple):
 
 def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> list[str]:
     """Return the topics recorded by default: the node's inputs, outputs and applied inputs (what
-    validate replays exactly), /clock, /diagnostics and /parameter_events."""
+    validate replays exactly, its parameter changes among them), /clock and /diagnostics."""
     names = [resolve(t.name, namespace=namespace, node=node) for t in INPUTS.values()]
     names += [resolve(t.name, namespace=namespace, node=node) for t in OUTPUTS.values()]
     names += [resolve(t.name, namespace=namespace, node=node) for t in APPLIED.values()]

@@ -61,15 +61,15 @@ def read_custom_data_snapshot(bag: Path) -> str:
 
 
 def test_default_topics_are_the_node_interface() -> None:
-    """By default the node's inputs, outputs and applied inputs are recorded, with /clock, /diagnostics, /parameter_events."""
+    """By default the node's inputs, outputs and applied inputs are recorded, with /clock and /diagnostics."""
     topics = default_topics(namespace='/crane1')
     assert '/crane1/wind/speed' in topics
     assert '/crane1/crane_wind_sim/commands' in topics
     assert '/crane1/load/pose' in topics
     assert {'/crane1/crane_wind_sim/applied/joint_commands', '/crane1/crane_wind_sim/applied/wind',
             '/crane1/crane_wind_sim/applied/parameters'} <= set(topics)
-    assert topics[-3:] == ['/clock', '/diagnostics', '/parameter_events']
-    assert len(topics) == len(set(topics)) == 19
+    assert topics[-2:] == ['/clock', '/diagnostics']
+    assert len(topics) == len(set(topics)) == 18
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
