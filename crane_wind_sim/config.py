@@ -142,6 +142,12 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('safety.projected_area', 'double', 0.0,
               "EN 13000: the load's projected area A_P, m^2; 0 = the box's largest area across a "
               'horizontal wind, c sqrt(a^2 + b^2).', low=0.0, high=1.0e4),
+    ParamSpec('safety.load_chart.radii', 'double_array', list(safety.EXAMPLE_CHART_RADII),
+              'Load chart: working radii, m, increasing (the load\'s horizontal distance from the slew '
+              'axis); [] with rated_loads [] = no load-moment indicator. Default: an example chart '
+              '(docs/safety.md).'),
+    ParamSpec('safety.load_chart.rated_loads', 'double_array', list(safety.EXAMPLE_CHART_LOADS),
+              'Load chart: the rated load at each radius, kg, linear between them (0 beyond the last).'),
     ParamSpec('commands.timeout', 'double', _D.inputs.command_timeout,
               'Sim-time age after which a velocity command falls to zero (dead man), s (0 = never).',
               low=0.0, high=1.0e6),
@@ -449,7 +455,8 @@ def to_lift_params(values: Mapping[str, Any]) -> safety.LiftParams:
     """Return what the EN 13000 wind limit needs of the lift, from flat parameter values.
 
     The mass is load.mass; A_P is safety.projected_area or the box's largest horizontal
-    projection; c_W is safety.wind_coefficient or load.drag_coefficient.
+    projection; c_W is safety.wind_coefficient or load.drag_coefficient; the load chart is
+    safety.load_chart.radii and .rated_loads (None if both are empty).
 
     Raises:
         ParameterError: A value is invalid.
@@ -460,9 +467,11 @@ def to_lift_params(values: Mapping[str, Any]) -> safety.LiftParams:
     v = merged
     area = v['safety.projected_area'] or safety.box_projected_area(v['load.size'])
     cw = v['safety.wind_coefficient'] or v['load.drag_coefficient']
+    radii, loads = v['safety.load_chart.radii'], v['safety.load_chart.rated_loads']
+    chart = safety.LoadChart(tuple(radii), tuple(loads)) if radii or loads else None
     return safety.LiftParams(
         mass=v['load.mass'], projected_area=area, wind_coefficient=cw,
-        chart_wind_speed=v['safety.chart_wind_speed'],
+        chart_wind_speed=v['safety.chart_wind_speed'], chart=chart, gravity=v['gravity'],
     )
 
 

@@ -72,6 +72,13 @@
       chart_wind_speed: 9.0    # the load chart's v_max (3-s gust at the boom tip), m/s
       wind_coefficient: 0.0    # c_W; 0 = load.drag_coefficient
       projected_area: 0.0      # A_P, m^2; 0 = from the box
+      # The load-moment indicator's chart: rated load (kg) against the working radius (m, the
+      # load's horizontal distance from the slew axis), linear between the points, nothing rated
+      # beyond the last. The paper gives no chart: this is an EXAMPLE for a small (8 t) mobile
+      # crane on outriggers, 1.9-2.25 t at the paper's 8-9 m (docs/safety.md).
+      load_chart:
+        radii:       [2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0]
+        rated_loads: [8000.0, 7000.0, 5200.0, 4100.0, 3300.0, 2700.0, 2250.0, 1900.0, 1600.0, 1350.0, 1150.0]
     diagnostics_rate_hz: 1.0
     gravity: 9.81
     commands:

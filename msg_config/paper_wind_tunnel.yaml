@@ -31,6 +31,8 @@
       profile: none
       timeout: 2.0
       stale_policy: hold
+    safety:
+      load_chart: {radii: [], rated_loads: []}   # a wind tunnel has no load chart
     crane:
       pivot_radius: 0.0
       pivot_height: 1.0

@@ -11,6 +11,12 @@ EN 13000 (mobile cranes): load charts assume a load wind area of 1.2 m^2 per ton
 m_H (t) and wind area A_W = A_P c_W (m^2) may be lifted up to v_max = v_chart sqrt(1.2 m_H / A_W),
 and not above the chart's own v_chart (a larger result leaves v_chart: Liebherr, "Influence of wind
 on crane operation", section 5.2). A gust above the permissible speed is ERROR.
+
+The load-moment indicator: a load chart gives the rated load against the working radius (linear
+between its points); the working radius is the load's horizontal distance from the slew axis (the
+world's z axis), so it includes the swing; the dynamic load is the rope tension over g; the
+utilisation is the dynamic load over the rated load at the working radius, in percent: WARN above
+90 %, ERROR above 100 % (and beyond the chart's largest radius, where nothing is rated).
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from .checks import non_negative as _non_negative
 from .checks import positive as _positive
 from .errors import ParameterError
 from .wind import GUST_WINDOW, rolling_mean
@@ -125,27 +132,112 @@ def permissible_wind_speed(chart_wind_speed: float, mass: float, area: float) ->
     return min(float(chart_wind_speed), en13000_wind_speed(chart_wind_speed, mass, area))
 
 
+# The load chart -----------------------------------------------------------------------------
+
+WARN_UTILISATION = 90.0
+"""Utilisation above which the load-moment indicator warns, %."""
+ERROR_UTILISATION = 100.0
+"""Utilisation above which the lift is over the chart, %."""
+
+EXAMPLE_CHART_RADII: tuple[float, ...] = (2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0, 12.0)
+"""Radii of the example load chart, m (the default; see docs/safety.md: an example, not a real crane's)."""
+EXAMPLE_CHART_LOADS: tuple[float, ...] = (
+    8000.0, 7000.0, 5200.0, 4100.0, 3300.0, 2700.0, 2250.0, 1900.0, 1600.0, 1350.0, 1150.0,
+)
+"""Rated loads of the example load chart at EXAMPLE_CHART_RADII, kg: a small (8 t) mobile crane on
+outriggers, load moment 20 t m at short radius falling to 14 t m at 12 m."""
+
+
+@dataclass(frozen=True)
+class LoadChart:
+    """The rated load against the working radius, linear between the points.
+
+    Below the first radius the first rated load holds; beyond the last radius nothing is rated
+    (rated load 0: any load is over the chart), as a crane's chart ends where its lifts end.
+
+    Attributes:
+        radii: Working radii, m, strictly increasing, not negative (at least two).
+        rated_loads: Rated load at each radius, kg, positive.
+    """
+
+    radii: tuple[float, ...]
+    rated_loads: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        radii = tuple(float(r) for r in self.radii)
+        loads = tuple(float(m) for m in self.rated_loads)
+        if len(radii) != len(loads) or len(radii) < 2:
+            msg = (
+                'safety.load_chart.radii and safety.load_chart.rated_loads must have the same length, at '
+                f'least 2, got {len(radii)} and {len(loads)}'
+            )
+            raise ParameterError(msg)
+        for i, r in enumerate(radii):
+            _non_negative(f'safety.load_chart.radii[{i}] (m)', r)
+            if i and r <= radii[i - 1]:
+                msg = f'safety.load_chart.radii must increase, got {radii[i - 1]!r} then {r!r} m'
+                raise ParameterError(msg)
+        for i, m in enumerate(loads):
+            _positive(f'safety.load_chart.rated_loads[{i}] (kg)', m)
+        object.__setattr__(self, 'radii', radii)
+        object.__setattr__(self, 'rated_loads', loads)
+
+    def rated_load(self, radius: npt.ArrayLike) -> np.ndarray:
+        """Return the rated load at working radii (m), kg: linear between the points, 0 beyond the last."""
+        return np.interp(np.asarray(radius, dtype=np.float64), self.radii, self.rated_loads,
+                         left=self.rated_loads[0], right=0.0)
+
+
+def working_radius(position: npt.ArrayLike) -> np.ndarray:
+    """Return the horizontal distance from the slew axis (world z) of positions (..., 3), m."""
+    p = np.asarray(position, dtype=np.float64)
+    return np.hypot(p[..., 0], p[..., 1])
+
+
+def utilisation(dynamic_load: npt.ArrayLike, rated_load: npt.ArrayLike) -> np.ndarray:
+    """Return 100 dynamic_load / rated_load, %; inf where nothing is rated and there is a load."""
+    load = np.asarray(dynamic_load, dtype=np.float64)
+    rated = np.asarray(rated_load, dtype=np.float64)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        u = 100.0 * load / rated
+    return np.where(rated > 0.0, u, np.where(load > 0.0, math.inf, 0.0))
+
+
+def utilisation_level(percent: float) -> Level:
+    """Return the load-moment level of a utilisation: WARN above 90 %, ERROR above 100 %."""
+    if percent > ERROR_UTILISATION:
+        return Level.ERROR
+    if percent > WARN_UTILISATION:
+        return Level.WARN
+    return Level.OK
+
+
 @dataclass(frozen=True)
 class LiftParams:
-    """What EN 13000 needs of a lift.
+    """What the safety monitor needs of a lift: EN 13000's wind limit and the load chart.
 
     Attributes:
         mass: m_H, kg (the load with slings, hook block and rope share).
         projected_area: A_P, the load's area across the wind, m^2.
         wind_coefficient: c_W (drag coefficient) of the load.
         chart_wind_speed: v_max of the load chart for the crane's configuration, m/s.
+        chart: The load chart (None: no load-moment indicator).
+        gravity: g, m/s^2, to turn the rope tension into a load.
     """
 
     mass: float
     projected_area: float
     wind_coefficient: float = 1.2
     chart_wind_speed: float = 9.0
+    chart: LoadChart | None = None
+    gravity: float = 9.81
 
     def __post_init__(self) -> None:
         _positive('safety load mass', self.mass)
         _positive('safety.projected_area', self.projected_area)
         _positive('safety.wind_coefficient', self.wind_coefficient)
         _positive('safety.chart_wind_speed', self.chart_wind_speed)
+        _positive('gravity', self.gravity)
 
     @property
     def wind_area(self) -> float:
@@ -285,3 +377,49 @@ def assess_series(
     return SeriesAssessment(
         float(t[-1] - t[0]), float(g[k]), float(corners[k]), worst, tuple(thresholds)
     )
+
+
+# The load-moment indicator ------------------------------------------------------------------
+
+
+class LoadMoment(NamedTuple):
+    """The load on the rope against the load chart, at one instant."""
+
+    level: Level
+    message: str
+    radius: float
+    """Working radius: the load's horizontal distance from the slew axis, m."""
+    dynamic_load: float
+    """Rope tension / g, kg."""
+    rated_load: float
+    """The chart's rated load at the radius, kg (0 beyond the chart)."""
+    utilisation: float
+    """100 dynamic_load / rated_load, % (inf beyond the chart)."""
+    moment: float
+    """dynamic_load g radius, the load moment about the slew axis, N m."""
+
+
+def load_moment(position: npt.ArrayLike, tension: float, chart: LoadChart, *, gravity: float = 9.81) -> LoadMoment:
+    """Return the load at a position (centre of mass, m) on a rope of tension (N) against a load chart."""
+    radius = float(working_radius(position))
+    load = float(tension) / gravity
+    rated = float(chart.rated_load(radius))
+    u = float(utilisation(load, rated))
+    level = utilisation_level(u)
+    if rated == 0.0:
+        text = f'radius {radius:.3g} m is beyond the load chart (largest {chart.radii[-1]:.3g} m)'
+    else:
+        text = f'{u:.3g} % of the rated {rated / TONNE:.3g} t at {radius:.3g} m'
+        if level == Level.ERROR:
+            text += ': over the load chart'
+        elif level == Level.WARN:
+            text += f': above {WARN_UTILISATION:g} %'
+    return LoadMoment(level, text, radius, load, rated, u, float(tension) * radius)
+
+
+def utilisation_series(
+    positions: npt.ArrayLike, tensions: npt.ArrayLike, chart: LoadChart, *, gravity: float = 9.81
+) -> np.ndarray:
+    """Return the utilisation (%) of centre-of-mass positions (n, 3), m, and rope tensions (n,), N."""
+    radius = working_radius(positions)
+    return utilisation(np.asarray(tensions, dtype=np.float64) / gravity, chart.rated_load(radius))

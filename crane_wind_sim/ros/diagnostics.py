@@ -1,8 +1,9 @@
 """What the node reports on /diagnostics, as plain records (no ROS): built here, sent by the node.
 
-One status per concern: the integrator, each wind input, the commands, the rope, and the
+One status per concern: the integrator, each wind input, the commands, the rope, the
 3-second gust at the boom tip against the crane wind limits (core.safety: the paper's 10 / 17 /
-20 m/s and, for the lift, EN 13000's permissible speed).
+20 m/s and, for the lift, EN 13000's permissible speed), and the load-moment indicator (the rope's
+load against the load chart at the working radius, with those wind limits beside it).
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from enum import IntEnum
 from typing import NamedTuple
 
 from ..core import JOINT_NAMES, Snapshot
-from ..core.safety import Assessment
+from ..core import safety
+from ..core.safety import Assessment, LiftParams
 
 
 class Level(IntEnum):
@@ -322,6 +324,45 @@ def wind_limit_status(
     return Status(Level(int(a.level)), name, a.message, values)
 
 
+def load_moment_status(
+    prefix: str, snap: Snapshot | None, lift: LiftParams, assessment: Assessment | None
+) -> Status:
+    """Return the load on the rope against the load chart: WARN above 90 %, ERROR above 100 %.
+
+    STALE before the first state; OK without a load chart. The wind limits are values beside it:
+    the paper's 10 / 17 / 20 m/s (above 17 m/s the paper halves the load: the utilisation against
+    half the chart is given then), EN 13000's permissible speed for the lift, and the 3 s gust.
+    """
+    name = f'{prefix}: load moment'
+    gust = None if assessment is None else assessment.speed
+    wind_values: tuple[tuple[str, str], ...] = (
+        ('3 s gust at the boom tip (m/s)', _f(gust, '.4g')),
+        ('paper wind band', 'n/a' if assessment is None else assessment.band.action),
+        ('paper wind limits (m/s)', f'{safety.NORMAL_LIMIT:g} restricted, {safety.ANCHOR_LIMIT:g} anchor and halve '
+         f'the load, {safety.STOP_LIMIT:g} stop'),
+        ('EN 13000 permissible wind (m/s)', f'{lift.permissible_wind_speed:.4g}'),
+    )
+    if lift.chart is None:
+        return Status(Level.OK, name, 'no load chart (safety.load_chart empty)', wind_values)
+    if snap is None:
+        return Status(Level.STALE, name, 'no state yet', wind_values)
+    lm = safety.load_moment(snap.position, snap.tension, lift.chart, gravity=lift.gravity)
+    halved = 'n/a (gust not above 17 m/s)'
+    if gust is not None and gust > safety.ANCHOR_LIMIT:
+        halved = _f(float(safety.utilisation(lm.dynamic_load, 0.5 * lm.rated_load)), '.4g')
+    values = (
+        ('utilisation (%)', _f(lm.utilisation, '.4g')),
+        ('working radius (m)', f'{lm.radius:.4g}'),
+        ('dynamic load (kg)', f'{lm.dynamic_load:.5g}'),
+        ('rated load (kg)', f'{lm.rated_load:.5g}'),
+        ('load moment (t m)', f'{lm.moment / (lift.gravity * safety.TONNE):.4g}'),
+        ('chart radii (m)', f'{lift.chart.radii[0]:g} to {lift.chart.radii[-1]:g}'),
+        ('utilisation against half the chart (%)', halved),
+        *wind_values,
+    )
+    return Status(Level(int(lm.level)), name, lm.message, values)
+
+
 def statuses(
     prefix: str,
     *,
@@ -331,6 +372,7 @@ def statuses(
     snapshot: Snapshot | None,
     assessment: Assessment | None,
     wind_fresh: bool,
+    lift: LiftParams | None = None,
 ) -> list[Status]:
     """Return every status of the node, in a fixed order.
 
@@ -342,6 +384,7 @@ def statuses(
         snapshot: The last good state, None if none yet.
         assessment: The 3-second gust at the boom tip against the limits, None before any wind.
         wind_fresh: Whether any wind source is fresh.
+        lift: The lift, for the load-moment indicator (None: no load-moment status).
 
     Returns:
         The statuses.
@@ -353,4 +396,5 @@ def statuses(
         command_status(prefix, commands),
         rope_status(prefix, snapshot),
         wind_limit_status(prefix, assessment, fresh=wind_fresh, at_load=at_load),
+        *(() if lift is None else (load_moment_status(prefix, snapshot, lift, assessment),)),
     ]

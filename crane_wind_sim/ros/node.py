@@ -624,6 +624,7 @@ class CraneSimNode(Node):
             snapshot=self._last,
             assessment=self._assessment(),
             wind_fresh=fresh,
+            lift=self._lift,
         )
         if mark:
             for c in self._counters.values():

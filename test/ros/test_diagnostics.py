@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from crane_wind_sim import config
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.core.safety import LiftParams, assess
+from crane_wind_sim.core.safety import LiftParams, LoadChart, assess
 from crane_wind_sim.ros.diagnostics import (
     CommandReport,
     IntegratorReport,
@@ -16,6 +18,7 @@ from crane_wind_sim.ros.diagnostics import (
     WindReport,
     command_status,
     integrator_status,
+    load_moment_status,
     rope_status,
     statuses,
     wind_limit_status,
@@ -155,6 +158,7 @@ def test_statuses_cover_every_concern_in_order() -> None:
         snapshot=snap,
         assessment=assess(6.0),
         wind_fresh=True,
+        lift=config.to_lift_params({}),
     )
     assert [s.name for s in out] == [
         'crane_wind_sim: integrator',
@@ -163,6 +167,7 @@ def test_statuses_cover_every_concern_in_order() -> None:
         'crane_wind_sim: commands',
         'crane_wind_sim: rope',
         'crane_wind_sim: wind limits',
+        'crane_wind_sim: load moment',
     ]
     assert all(s.level == Level.OK for s in out)
 
@@ -175,3 +180,55 @@ def test_throttle_lets_one_event_per_period_through() -> None:
     assert t.ready('a', 20) is None
     assert t.ready('b', 20) == 0
     assert t.ready('a', 1000) == 2
+
+
+CHART = LoadChart((3.0, 5.0, 9.0), (6000.0, 4000.0, 2000.0))
+
+
+@pytest.mark.parametrize(('percent', 'level'), [
+    (60.0, Level.OK), (90.0, Level.OK), (90.5, Level.WARN), (100.0, Level.WARN), (100.5, Level.ERROR),
+])
+def test_load_moment_levels(percent: float, level: Level) -> None:
+    """WARN above 90 %, ERROR above 100 % of the rated load at the load's radius (7 m: 3000 kg)."""
+    lift = LiftParams(mass=1200.0, projected_area=2.0, chart=CHART, gravity=9.81)
+    base = Simulation(config.to_sim_params({})).snapshot()
+    tension = percent / 100.0 * 3000.0 * 9.81
+    snap = base._replace(position=(7.0 * math.cos(2.0), 7.0 * math.sin(2.0), 3.0), tension=tension)
+    status = load_moment_status('n', snap, lift, assess(12.0, lift))
+    values = dict(status.values)
+    assert status.name == 'n: load moment' and status.level == level
+    assert float(values['utilisation (%)']) == pytest.approx(percent, rel=1e-3)
+    assert float(values['working radius (m)']) == pytest.approx(7.0, rel=1e-3)
+    assert float(values['rated load (kg)']) == pytest.approx(3000.0, rel=1e-4)
+    assert float(values['dynamic load (kg)']) == pytest.approx(tension / 9.81, rel=1e-4)
+    assert float(values['load moment (t m)']) == pytest.approx(7.0 * tension / 9.81 / 1000.0, rel=1e-3)
+    # The wind limits beside it: the paper's bands and EN 13000's speed for this lift.
+    assert values['paper wind band'] == 'restricted'
+    assert values['3 s gust at the boom tip (m/s)'] == '12'
+    assert float(values['EN 13000 permissible wind (m/s)']) == pytest.approx(lift.permissible_wind_speed, rel=1e-3)
+    assert '20 stop' in values['paper wind limits (m/s)']
+    assert values['utilisation against half the chart (%)'].startswith('n/a')
+
+
+def test_load_moment_against_half_the_chart_above_17_m_s() -> None:
+    """Above the paper's 17 m/s the load is halved: the utilisation against half the chart is given."""
+    lift = LiftParams(mass=1200.0, projected_area=2.0, chart=CHART)
+    snap = Simulation(config.to_sim_params({})).snapshot()._replace(position=(7.0, 0.0, 3.0), tension=0.6 * 3000.0 * 9.81)
+    status = load_moment_status('n', snap, lift, assess(18.0, lift))
+    values = dict(status.values)
+    assert status.level == Level.OK  # the chart's level; the wind's is the wind-limits status
+    assert float(values['utilisation against half the chart (%)']) == pytest.approx(120.0, rel=1e-3)
+    assert values['paper wind band'] == 'anchor crane, halve load'
+
+
+def test_load_moment_without_a_state_a_chart_or_a_wind() -> None:
+    """STALE before the first state, OK without a chart; the wind values say n/a before any wind."""
+    lift = LiftParams(mass=1200.0, projected_area=2.0, chart=CHART)
+    assert load_moment_status('n', None, lift, None).level == Level.STALE
+    snap = Simulation(config.to_sim_params({})).snapshot()
+    off = load_moment_status('n', snap, LiftParams(mass=1200.0, projected_area=2.0), None)
+    assert off.level == Level.OK and 'no load chart' in off.message
+    beyond = load_moment_status('n', snap._replace(position=(12.0, 0.0, 0.0)), lift, None)
+    assert beyond.level == Level.ERROR and 'beyond the load chart' in beyond.message
+    assert dict(beyond.values)['utilisation (%)'] == 'inf'
+    assert dict(beyond.values)['paper wind band'] == 'n/a'

@@ -497,3 +497,26 @@ def test_shipped_parameter_files_start_the_node(ros_domain_id: int, name: str) -
         (response,) = step(h)
         assert response.success
         assert h.node.simulation.params == config.to_sim_params(values)
+
+
+def test_load_moment_on_diagnostics_follows_the_chart_parameters(ros_domain_id: int) -> None:
+    """The load-moment status is the core's load_moment of the last state; a new chart applies, a bad one is refused."""
+    from crane_wind_sim.core.safety import load_moment
+
+    with running(LOCKSTEP, ros_domain_id) as h:
+        node = h.node
+        step(h, 3)
+        snap = node.simulation.snapshot()
+        lift = config.to_lift_params(config.defaults())
+        expected = load_moment(snap.position, snap.tension, lift.chart, gravity=lift.gravity)
+        lm = status(h, 'load moment')
+        assert lm.level == Level.OK and lm.message == expected.message
+        assert float(dict(lm.values)['utilisation (%)']) == pytest.approx(expected.utilisation, rel=1e-3)
+        # 1200 kg against a chart of 1250 kg at every radius: 96 % (WARN); 1000 kg: 120 % (ERROR).
+        for rated, level in ((1250.0, Level.WARN), (1000.0, Level.ERROR)):
+            (ok,) = node.set_parameters([Parameter('safety.load_chart.rated_loads', value=[rated] * 11)])
+            assert ok.successful
+            step(h)
+            assert status(h, 'load moment').level == level
+        (bad,) = node.set_parameters([Parameter('safety.load_chart.radii', value=[1.0, 2.0])])
+        assert not bad.successful and 'got 2 and 11' in bad.reason
