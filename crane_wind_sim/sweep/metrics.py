@@ -1,11 +1,12 @@
-"""What a sweep keeps of one run: swing, tension, residual swing, wind limits and slack.
+"""What a sweep keeps of one run: swing, tension, residual swing, wind limits, load chart and slack.
 
 Pure functions of sampled arrays (SI units). The rope's direction is taken from d = hook - tip:
 the deflection is its angle from the downward vertical; its angles about world x and y are those of
 the parameter initial.rope_angles (the rope turned from straight down by theta_x about x, then by
 theta_y about y). The residual swing is the largest distance, in those two angles, of the rope
 from the centre of the range they cover after the moves: for a swing in a plane about any mean
-deflection, or a circular one, its amplitude.
+deflection, or a circular one, its amplitude. The load chart's utilisation is core.safety's: the
+rope tension over g against the rated load at the load's horizontal distance from the slew axis.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from ..core.safety import LiftParams, assess_series
+from ..core.safety import LiftParams, assess_series, utilisation_series, working_radius
 from ..core.wind import GUST_WINDOW, rolling_mean
 
 
@@ -41,6 +42,9 @@ METRICS: tuple[Metric, ...] = (
     Metric('time_above_20_s', "time above the paper's 20 m/s (stop work), s"),
     Metric('en13000_limit_mps', 'EN 13000 permissible 3-second gust for the load, m/s'),
     Metric('time_above_en13000_s', 'time the 3-s gust was above it, s'),
+    Metric('max_utilisation_pct', 'largest load-chart utilisation: tension / g over the rated load at the '
+           "load's working radius, %; nan without a load chart"),
+    Metric('max_utilisation_radius_m', 'the working radius (the load\'s distance from the slew axis) then, m'),
 )
 """The metrics of a run, in table order."""
 
@@ -112,3 +116,22 @@ def wind_limits(times: npt.ArrayLike, speeds: npt.ArrayLike, lift: LiftParams, *
     corners = np.unique(corners[(corners >= start) & (corners <= t[-1])])
     gust = rolling_mean(t, s, corners)
     return WindLimits(float(np.max(gust)), time_above, lift.permissible_wind_speed)
+
+
+class ChartUse(NamedTuple):
+    """A run's largest load-chart utilisation."""
+
+    utilisation: float
+    """%, nan without a chart."""
+    radius: float
+    """Working radius at that sample, m (nan without a chart)."""
+
+
+def chart_use(positions: npt.ArrayLike, tensions: npt.ArrayLike, lift: LiftParams) -> ChartUse:
+    """Return the largest utilisation of the load chart over samples of the centre of mass (n, 3), m, and tension (n,), N."""
+    if lift.chart is None or np.size(tensions) == 0:
+        return ChartUse(math.nan, math.nan)
+    p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
+    u = utilisation_series(p, tensions, lift.chart, gravity=lift.gravity)
+    k = int(np.argmax(u))
+    return ChartUse(float(u[k]), float(working_radius(p[k])))

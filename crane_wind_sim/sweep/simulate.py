@@ -24,7 +24,7 @@ from ..control.cycle import Move, cycle_velocities, scaled
 from ..core import Simulation
 from ..core.params import JOINT_NAMES, SimParams
 from ..core.wind import Constant, Kaimal, Recorded, eog_speed, to_world, turbulence_intensity
-from .metrics import METRICS, residual_swing, rope_angles, wind_limits
+from .metrics import METRICS, chart_use, residual_swing, rope_angles, wind_limits
 from .runs import RunDef, node_values, sweep_values
 from .spec import SweepSpec
 
@@ -137,6 +137,7 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
     speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
     sample_t: list[float] = []
     tension: list[float] = []
+    position: list[tuple[float, float, float]] = []
     rope: list[tuple[float, float, float]] = []
     rest: list[bool] = []
     slack: list[bool] = []
@@ -145,6 +146,7 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
         snap = sim.snapshot()
         sample_t.append(snap.time_ns * 1e-9)
         tension.append(snap.tension)
+        position.append(snap.position)
         h, tip = snap.hook, snap.boom_tip
         rope.append((h[0] - tip[0], h[1] - tip[1], h[2] - tip[2]))
         rest.append(all(abs(v) <= r for v, r in zip(snap.joint_velocities, at_rest)))
@@ -180,6 +182,7 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
     gust_t = np.append(times, n * dt_ns * 1e-9)
     gust_s = np.append(speeds, speeds[-1])
     limits = wind_limits(gust_t, gust_s, lift, start=warmup)
+    chart = chart_use(np.asarray(position)[measured], tension_m, lift)
     out = {
         'max_deflection_rad': float(deflection[k_max]),
         'max_deflection_time_s': float(t[measured][k_max] - warmup),
@@ -191,6 +194,8 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
         'max_gust_mps': limits.max_gust,
         **{k: float(v) for k, v in limits.time_above.items()},
         'en13000_limit_mps': limits.permissible,
+        'max_utilisation_pct': chart.utilisation,
+        'max_utilisation_radius_m': chart.radius,
     }
     return {m.name: out[m.name] for m in METRICS}
 

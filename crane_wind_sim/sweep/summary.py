@@ -15,6 +15,7 @@ _ROWS = (
     ('dynamic_factor', 'dynamic factor', 1.0, 'T/mg'),
     ('min_tension_n', 'min tension', 1e-3, 'kN'),
     ('max_gust_mps', 'max 3-s gust', 1.0, 'm/s'),
+    ('max_utilisation_pct', 'load chart', 1.0, '% (max utilisation)'),
 )
 _LIMITS = (('time_above_10_s', '10 m/s'), ('time_above_17_s', '17 m/s'), ('time_above_20_s', '20 m/s'),
            ('time_above_en13000_s', 'EN 13000'))

@@ -49,6 +49,11 @@ def test_sweep_writes_table_summary_and_plots(tmp_path: Path, capsys: pytest.Cap
     assert captured.out.splitlines()[0] == f'{4 - len(failed)} runs ok, {len(failed)} failed'
     assert f'run {failed[0]["run"]} failed (' in captured.err  # reported even when --quiet
     assert f'table: {out / "results.csv"}' in captured.out
+    # The load chart's column: the 1.2 t box at the paper crane's radius, with what the run adds.
+    ok = [r for r in rows if r['status'] == 'ok']
+    assert all(55.0 < float(r['max_utilisation_pct']) < 100.0 for r in ok), [r['max_utilisation_pct'] for r in ok]
+    assert all(8.0 < float(r['max_utilisation_radius_m']) < 10.0 for r in ok)
+    assert any(line.startswith('load chart') for line in captured.out.splitlines())
     for name in ('histograms.png', 'exceedance.png', 'wind_limits.png'):
         assert (out / 'plots' / name).stat().st_size > 10_000
         assert f'plot: {out / "plots" / name}' in captured.out

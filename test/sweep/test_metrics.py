@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from crane_wind_sim.core.safety import LiftParams
-from crane_wind_sim.sweep.metrics import residual_swing, rope_angles, wind_limits
+from crane_wind_sim.core.safety import LiftParams, LoadChart
+from crane_wind_sim.sweep.metrics import chart_use, residual_swing, rope_angles, wind_limits
 
 LIFT = LiftParams(mass=1200.0, projected_area=2.0, wind_coefficient=1.05, chart_wind_speed=9.0)
 
@@ -54,3 +54,16 @@ def test_wind_before_the_window_counts_in_the_gust_not_in_the_time() -> None:
     got = wind_limits(t, speeds, LIFT, start=10.0)
     assert got.max_gust == pytest.approx(25.0, abs=1e-9)  # the window starts where the mean is still 25
     assert got.time_above['time_above_20_s'] == pytest.approx(3.0 * (1.0 - 20.0 / 25.0), abs=1e-6)
+
+
+def test_chart_use_is_the_largest_utilisation_and_its_radius() -> None:
+    """The sample with the most tension for its radius wins, not the one with the most tension."""
+    lift = LiftParams(mass=1200.0, projected_area=2.0, chart=LoadChart((2.0, 10.0), (5000.0, 1000.0)), gravity=10.0)
+    # At 6 m the chart rates 3000 kg, at 8 m 2000 kg, at 3 m 4500 kg.
+    positions = [(6.0, 0.0, 1.0), (0.0, -8.0, 2.0), (3.0 * math.cos(1.0), 3.0 * math.sin(1.0), 0.0)]
+    tensions = [24_000.0, 18_000.0, 36_000.0]   # 80 %, 90 %, 80 %
+    got = chart_use(positions, tensions, lift)
+    assert got.utilisation == pytest.approx(90.0, rel=1e-12)
+    assert got.radius == pytest.approx(8.0, rel=1e-15)
+    none = chart_use(positions, tensions, LiftParams(mass=1200.0, projected_area=2.0))
+    assert math.isnan(none.utilisation) and math.isnan(none.radius)

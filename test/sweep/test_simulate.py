@@ -11,6 +11,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.optimize import brentq
 
+from crane_wind_sim import config
 from crane_wind_sim.sweep import execute_run, run_def, simulate_run
 from crane_wind_sim.sweep.runs import node_values
 from crane_wind_sim.sweep.simulate import wind_series
@@ -39,6 +40,11 @@ def test_still_air_no_moves() -> None:
     assert m['slack'] is False
     assert m['max_gust_mps'] == 0.0
     assert all(m[k] == 0.0 for k in ('time_above_10_s', 'time_above_17_s', 'time_above_20_s', 'time_above_en13000_s'))
+    # Straight under the tip, at rho = R0 + l cos(beta): m over the rated load there.
+    rho = 1.25 + 8.0 * math.cos(math.radians(20.0))
+    rated = float(config.to_lift_params({}).chart.rated_load(rho))
+    assert m['max_utilisation_radius_m'] == pytest.approx(rho, rel=1e-12)
+    assert m['max_utilisation_pct'] == pytest.approx(100.0 * 1200.0 / rated, rel=1e-12)
 
 
 def test_steady_wind_deflection_is_the_static_angle() -> None:
@@ -64,6 +70,14 @@ def test_steady_wind_deflection_is_the_static_angle() -> None:
     assert m['time_above_10_s'] == pytest.approx(10.0)  # the measured 10 s, all at 15 m/s
     assert m['time_above_17_s'] == 0.0
     assert m['max_gust_mps'] == pytest.approx(speed)
+    # The centre of mass hangs on the rope line, L + c/2 from the tip, blown downwind (+X) of the
+    # tip at (0, rho): the working radius grows with the swing, and the load is T / g.
+    rho = 1.25 + 8.0 * math.cos(math.radians(20.0))
+    radius = math.hypot((3.0 + c / 2.0) * math.sin(theta), rho)
+    rated = float(config.to_lift_params({}).chart.rated_load(radius))
+    assert radius - rho > 0.01
+    assert m['max_utilisation_radius_m'] == pytest.approx(radius, abs=1e-3)  # theta within 1 %: 0.3 mm
+    assert m['max_utilisation_pct'] == pytest.approx(100.0 * math.hypot(mass * G, force(theta)) / G / rated, rel=0.01)
 
 
 def test_trapezoidal_move_leaves_the_analytic_residual_swing() -> None:
