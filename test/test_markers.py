@@ -321,12 +321,29 @@ def test_foxglove_layout_names_published_topics() -> None:
         for series in panel.get('paths', []):
             plotted.add(check_path(series['value'], topics))
     assert {'/joint_states', '/load/bryant_angles', '/diagnostics', '/studio_script/swing_angles',
-            '/studio_script/wind_safety'} <= plotted
+            '/studio_script/wind_safety', '/studio_script/load_moment'} <= plotted
 
     def leaves(tree: Any) -> list[str]:
         return [tree] if isinstance(tree, str) else leaves(tree['first']) + leaves(tree['second'])
 
     assert sorted(leaves(doc['layout'])) == sorted(panels)
+
+
+def test_foxglove_load_moment_script_reads_what_the_node_reports() -> None:
+    """The layout's load-moment script looks up the status name and value keys that /diagnostics sends."""
+    from crane_wind_sim.ros.diagnostics import load_moment_status
+
+    doc = json.loads((ROOT / 'foxglove' / 'crane_wind_sim.json').read_text(encoding='utf-8'))
+    code = doc['userNodes']['load-moment']['sourceCode']
+    lift = config.to_lift_params({})
+    snap = Simulation(config.to_sim_params({})).snapshot()
+    status = load_moment_status(config.NODE_NAME, snap, lift, None)
+    assert re.search(r'const STATUS = "(.*)";', code).group(1) == status.name  # type: ignore[union-attr]
+    keys = set(re.findall(r'values\.(?:get|has)\("([^"]+)"\)', code))
+    assert keys == {'utilisation (%)', 'working radius (m)', 'dynamic load (kg)', 'rated load (kg)'}
+    assert keys <= dict(status.values).keys()
+    levels = [p['value'] for p in doc['configById']['Plot!safety']['paths']]
+    assert f'/diagnostics.status[:]{{name=="{status.name}"}}.level' in levels
 
 
 def test_check_path_refuses_what_is_not_published() -> None:
