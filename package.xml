@@ -21,6 +21,7 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-numba</exec_depend>
   <!-- rosbags (bag I/O) has no rosdep key: it is installed from pip, see requirements.txt. -->
 

@@ -39,6 +39,12 @@ def _parser() -> argparse.ArgumentParser:
     plot = sub.add_parser('plot', help='draw the load path and time series of a bag as PNGs')
     plot.add_argument('bag', type=Path, help='a bag written by simulate or recorded from the node')
     plot.add_argument('--out', type=Path, default=None, help='directory of the PNGs (default: beside the bag)')
+    plot.add_argument('--animate', type=Path, default=None, metavar='FILE',
+                      help='also animate the crane, rope, load and wind to FILE.gif (matplotlib and Pillow) '
+                      'or FILE.mp4 (needs ffmpeg)')
+    plot.add_argument('--speed', type=float, default=1.0, metavar='X',
+                      help='sim seconds per second of animation (default 1: real time)')
+    plot.add_argument('--fps', type=float, default=10.0, help='frames per second of animation (default 10)')
 
     _demo_parser(sub)
     _record_parser(sub)
@@ -221,8 +227,23 @@ def plot(args: argparse.Namespace) -> list[Path]:
     """Draw the PNGs of a bag."""
     from .plot import plot_bag
 
+    animation = getattr(args, 'animate', None)
+    if animation is not None:  # before drawing anything: a bad suffix or no ffmpeg ends it at once
+        from .animate import AnimationError, check_output
+
+        try:
+            check_output(animation, speed=args.speed, fps=args.fps)
+        except AnimationError as exc:
+            raise CliError(str(exc)) from None
     out = args.out or args.bag.parent / f'{args.bag.name}_plots'
     files = plot_bag(args.bag, out)
+    if animation is not None:
+        from .animate import animate_bag
+
+        def note(text: str) -> None:
+            print(f'{PROG}: {text}', file=sys.stderr)
+
+        files.append(animate_bag(args.bag, animation, speed=args.speed, fps=args.fps, on_note=note).path)
     for f in files:
         print(f)
     return files
@@ -298,8 +319,12 @@ def _demo_offline(args: argparse.Namespace) -> None:
         storage=args.storage, overwrite=True, quiet=False, markers=True,
     )
     simulate(ns)
-    plots = plot(argparse.Namespace(bag=bag, out=out_dir / f'{DEFAULT_SCENARIO}_plots'))
-    print(f'{PROG}: bag {bag}, {len(plots)} plots in {out_dir / f"{DEFAULT_SCENARIO}_plots"}', file=sys.stderr)
+    from .demo import ANIMATION, ANIMATION_SPEED
+
+    plots_dir = out_dir / f'{DEFAULT_SCENARIO}_plots'
+    plots = plot(argparse.Namespace(bag=bag, out=plots_dir, animate=plots_dir / ANIMATION, speed=ANIMATION_SPEED,
+                                    fps=10.0))
+    print(f'{PROG}: bag {bag}, {len(plots) - 1} plots and {ANIMATION} in {plots_dir}', file=sys.stderr)
 
 
 def _record_parser(sub: Any) -> None:

@@ -19,8 +19,9 @@ stored the node's parameters, and the cycle publisher hears /clock (so the node 
 found each other), then resumes the player and starts the cycle together, and stops the recorder
 and the node a second (sim time) after the cycle and the wind end. Then ``validate`` re-simulates
 the bag offline from its inputs and compares (report printed, overlays in
-OUT/live-crane-cycle_validation/), and ``plot`` draws it (OUT/live-crane-cycle_plots/). Each
-process's output is in OUT/live-crane-cycle_logs/.
+OUT/live-crane-cycle_validation/), and ``plot`` draws it (OUT/live-crane-cycle_plots/, with an
+animation of the run, animation.gif, at ANIMATION_SPEED times real time). Each process's output
+is in OUT/live-crane-cycle_logs/.
 
 The validation's tolerance is DEMO_TOLERANCE_PCT, not validate's 1 %: from receive times,
 validate places the wind exactly (the node's load/wind shows its tick) but each joint command
@@ -55,6 +56,10 @@ from .resources import share_path
 from .ros.launch import Launched, LaunchError, isolated_domain, wait_for
 
 NAME = 'live-crane-cycle'
+ANIMATION = 'animation.gif'
+"""The animation's file name, in the plots' directory."""
+ANIMATION_SPEED = 2.0
+"""Sim seconds per second of the animation: the 40-s cycle in about 20 s (210 frames)."""
 WIND_OFFSET_S = 510.0
 """Where the wind starts in the anemometer bag, s: the stretch of the record (12:53:30 on) that
 the offline paper-crane-cycle scenario is made from, gusts up to 18 m/s."""
@@ -92,6 +97,8 @@ class DemoResult(NamedTuple):
     report: str
     domain_id: int
     wall_s: float
+    animation: Path | None = None
+    """The GIF of the run, beside the plots."""
 
 
 class _Probe:
@@ -215,7 +222,11 @@ def run(options: DemoOptions = DemoOptions(), *, log: Callable[[str], None] = pr
     report = validate(bag, plots=validation, tolerance_pct=DEMO_TOLERANCE_PCT)
     text = format_report(report)
     plots = plot_bag(bag, plots_dir)
-    return DemoResult(bag, plots, validation, logs, report.passed, text, domain, time.monotonic() - started)
+    from .animate import animate_bag
+
+    animation = animate_bag(bag, plots_dir / ANIMATION, speed=ANIMATION_SPEED).path
+    return DemoResult(bag, plots, validation, logs, report.passed, text, domain, time.monotonic() - started,
+                      animation)
 
 
 def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str, str], domain: int,
@@ -310,6 +321,8 @@ def summary(result: DemoResult) -> list[str]:
         f'bag          {result.bag}  (recorded from the live node; Foxglove opens it, ros2 bag play plays it)',
         f'plots        {result.plots[0].parent}  ({len(result.plots)} PNGs: the load path, time series)'
         if result.plots else 'plots        none',
+        f'animation    {result.animation}  (the crane, rope, load and wind, {ANIMATION_SPEED:g}x real time)'
+        if result.animation else 'animation    none',
         f'validation   {result.validation}  ({"passed" if result.passed else "FAILED"} at '
         f'{DEMO_TOLERANCE_PCT:g} %: the bag re-simulated offline from its inputs, overlays)',
         f'logs         {result.logs}  (one per process)',
@@ -317,4 +330,4 @@ def summary(result: DemoResult) -> list[str]:
     ]
 
 
-__all__ = ['DEMO_TOLERANCE_PCT', 'NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run', 'summary']
+__all__ = ['ANIMATION', 'ANIMATION_SPEED', 'DEMO_TOLERANCE_PCT', 'NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run', 'summary']

@@ -7,10 +7,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from PIL import Image
 
 from crane_wind_sim.bag import bag_info
 from crane_wind_sim.bag.validate import format_report, validate
-from crane_wind_sim.demo import NAME
+from crane_wind_sim.demo import ANIMATION, ANIMATION_SPEED, NAME
 
 CYCLE_S = 40.0
 
@@ -19,6 +20,13 @@ def command() -> list[str]:
     """Return the crane-wind-sim console script beside this Python (as dev/demo runs it), or -m."""
     script = Path(sys.executable).parent / 'crane-wind-sim'
     return [str(script)] if script.is_file() else [sys.executable, '-m', 'crane_wind_sim']
+
+
+def assert_whole_run_animated(gif: Path, seconds: float) -> None:
+    """Assert that a GIF shows at least seconds of sim time at the demo's speed, at 10 frames a second."""
+    with Image.open(gif) as im:
+        assert im.n_frames >= seconds / ANIMATION_SPEED * 10.0
+        assert im.info['duration'] == 100
 
 
 @pytest.mark.slow
@@ -39,7 +47,7 @@ def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
                             timeout=900, check=False, stdin=subprocess.DEVNULL)
     assert result.returncode in (0, 1), result.stderr[-4000:]
     assert f'validate {out / NAME}' in result.stdout
-    for where in ('bag', 'plots', 'validation', 'logs'):
+    for where in ('bag', 'plots', 'animation', 'validation', 'logs'):
         assert f'crane-wind-sim: {where} ' in result.stderr, result.stderr[-2000:]
 
     bag = out / NAME
@@ -49,6 +57,7 @@ def test_demo_runs_the_live_stack_end_to_end(tmp_path: Path) -> None:
     assert counts['/load/pose'] >= 0.9 * CYCLE_S * 100  # the node's 100 Hz
     assert counts['/crane_wind_sim/markers'] > 0
     assert len(list((out / f'{NAME}_plots').glob('*.png'))) == 4
+    assert_whole_run_animated(out / f'{NAME}_plots' / ANIMATION, CYCLE_S)
     assert list((out / f'{NAME}_validation').glob('*.png'))
     logs = sorted(p.stem for p in (out / f'{NAME}_logs').glob('*.log'))
     assert logs == ['crane_sim', 'cycle_publisher', 'play', 'record']
@@ -71,6 +80,7 @@ def test_demo_offline_simulates_and_plots(tmp_path: Path) -> None:
     assert result.returncode == 0, result.stderr[-4000:]
     assert bag_info(out / 'paper-crane-cycle').count > 0
     assert len(list((out / 'paper-crane-cycle_plots').glob('*.png'))) == 4
+    assert_whole_run_animated(out / 'paper-crane-cycle_plots' / ANIMATION, CYCLE_S)
 
 
 def test_demo_refuses_bad_options(tmp_path: Path) -> None:
