@@ -128,7 +128,7 @@ class ChartUse(NamedTuple):
 
 
 def chart_use(positions: npt.ArrayLike, tensions: npt.ArrayLike, lift: LiftParams) -> ChartUse:
-    """Return the largest utilisation of the load chart over samples of the centre of mass (n, 3), m, and tension (n,), N."""
+    """Return the largest load-chart utilisation of samples of the centre of mass (n, 3), m, and tension (n,), N."""
     if lift.chart is None or np.size(tensions) == 0:
         return ChartUse(math.nan, math.nan)
     p = np.atleast_2d(np.asarray(positions, dtype=np.float64))
