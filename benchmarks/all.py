@@ -5,7 +5,8 @@
 core_bench (the core's work-precision table beside scipy's solve_ivp), mujoco_bench (MuJoCo at
 equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
 node_bench (the node over DDS beside an empty rclpy node), sweep_bench and animate_bench (the
-cycle's GIF). --quick is passed to node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
+cycle's GIF). --quick is passed to node_bench (shorter runs, 600 s of sim time for the memory
+figure instead of an hour).
 """
 
 from __future__ import annotations
