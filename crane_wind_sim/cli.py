@@ -224,7 +224,7 @@ def _sensor_qos() -> str:
 
 
 def plot(args: argparse.Namespace) -> list[Path]:
-    """Draw the PNGs of a bag."""
+    """Draw the PNGs of a bag, and its animation with --animate."""
     from .plot import plot_bag
 
     animation = getattr(args, 'animate', None)

@@ -59,7 +59,7 @@ NAME = 'live-crane-cycle'
 ANIMATION = 'animation.gif'
 """The animation's file name, in the plots' directory."""
 ANIMATION_SPEED = 2.0
-"""Sim seconds per second of the animation: the 40-s cycle in about 20 s (210 frames)."""
+"""Sim seconds per second of the animation: the 40-s cycle in about 20 s (about 200 frames)."""
 WIND_OFFSET_S = 510.0
 """Where the wind starts in the anemometer bag, s: the stretch of the record (12:53:30 on) that
 the offline paper-crane-cycle scenario is made from, gusts up to 18 m/s."""
@@ -330,4 +330,7 @@ def summary(result: DemoResult) -> list[str]:
     ]
 
 
-__all__ = ['ANIMATION', 'ANIMATION_SPEED', 'DEMO_TOLERANCE_PCT', 'NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run', 'summary']
+__all__ = [
+    'ANIMATION', 'ANIMATION_SPEED', 'DEMO_TOLERANCE_PCT', 'NAME', 'WIND_OFFSET_S', 'DemoOptions', 'DemoResult', 'run',
+    'summary',
+]
