@@ -15,7 +15,7 @@ terminating NUL), the bytes and the NUL; sequences as a uint32 count and their e
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 from .core import JOINT_NAMES, Snapshot
 from .interface import body_velocity
@@ -71,11 +71,18 @@ class _Layout:
 
     def doubles(self, n: int) -> _Layout:
         """A run of n doubles given at each encoding."""
-        self._pad(8)
+        return self._run(struct.Struct(f'<{n}d'), 8)
+
+    def time(self) -> _Layout:
+        """A builtin_interfaces/Time given at each encoding, as (sec, nanosec)."""
+        return self._run(_STAMP, 4)
+
+    def _run(self, run: struct.Struct, align: int) -> _Layout:
+        self._pad(align)
         self.consts.append(bytes(self._const))
         self._const = bytearray()
-        self.runs.append(struct.Struct(f'<{n}d'))
-        self._offset += 8 * n
+        self.runs.append(run)
+        self._offset += run.size
         return self
 
     def encoder(self) -> Callable[[int, tuple[tuple[float, ...], ...]], bytes]:
@@ -148,3 +155,30 @@ _VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
     'wind': lambda s: s.wind,
     'wind_force': lambda s: s.wind_force,
 }
+
+
+class TfEncoder:
+    """The CDR bytes of a tf2_msgs/msg/TFMessage whose frames are fixed: only stamps and poses change.
+
+    The bytes are those of interface.serialize(frames.tf_message(...)), byte for byte
+    (test/test_cdr.py).
+    """
+
+    def __init__(self, frames: Sequence[tuple[str, str]]) -> None:
+        """Work out the layout of a TFMessage of these (parent frame, child frame) pairs, in order."""
+        self.frames = tuple(frames)
+        layout = _Layout(stamped=False).uint32(len(self.frames))
+        for parent, child in self.frames:
+            layout.time().string(parent).string(child).doubles(7)
+        self._encode = layout.encoder()
+
+    def encode(self, time_ns: int, transforms: Sequence[tuple[float, ...]]) -> bytes:
+        """Return the message's bytes: each transform stamped time_ns, one (x, y, z, qx, qy, qz, qw) a frame."""
+        stamp = divmod(time_ns, 1_000_000_000)
+        if len(transforms) != len(self.frames):
+            msg = f'{len(transforms)} transforms for {len(self.frames)} frames'
+            raise ValueError(msg)
+        values: list[tuple[float, ...]] = []
+        for t in transforms:
+            values += (stamp, t)
+        return self._encode(0, tuple(values))

@@ -17,8 +17,12 @@
 #            /clock             rosgraph_msgs/msg/Clock            best effort, depth 1 (publish_clock)
 #            /diagnostics       diagnostic_msgs/msg/DiagnosticArray 1 Hz
 #            ~/markers          visualization_msgs/msg/MarkerArray reliable, depth 10 (markers.rate_hz)
+#            /tf                tf2_msgs/msg/TFMessage             reliable, depth 100 (publish_tf, tf_rate_hz)
+#            /tf_static         tf2_msgs/msg/TFMessage             reliable, transient local, depth 1
 # Frames: world-frame outputs in frame_id (ENU, origin on the slew axis at ground level, REP 103);
 # load/odom's twist in load_frame_id (the load's body frame: x along a, y along b, z along c).
+# TF (where tf2_msgs is installed): frame_id -> boom_tip_frame_id and -> load_frame_id on /tf,
+# load_frame_id -> hook_frame_id on /tf_static; see docs/visualisation.md.
 # All values SI (m, kg, s, rad, N). Doubles are written with a decimal point, as ROS requires.
 /**/crane_wind_sim:
   ros__parameters:
@@ -29,7 +33,11 @@
       max_steps_per_tick: 10000
     frame_id: world
     load_frame_id: load
+    boom_tip_frame_id: boom_tip   # TF: the rope's upper end, z up, x along the jib
+    hook_frame_id: hook           # TF: the hook point on the load (static)
     publish_clock: false
+    publish_tf: true              # /tf and /tf_static, if tf2_msgs imports (else said once at start)
+    tf_rate_hz: 0.0               # /tf in sim time, Hz; 0.0 = every tick
     real_time_factor: 1.0
     lockstep: false
     steps_per_call: 1

@@ -87,3 +87,21 @@ def installed_node(colcon_install: Path, monkeypatch: pytest.MonkeyPatch) -> Pat
     monkeypatch.setenv('CRANE_SIM_EXECUTABLE', str(exe))
     monkeypatch.setenv('PYTHONPATH', installed_env(colcon_install)['PYTHONPATH'])
     return exe
+
+
+@pytest.fixture(scope='session')
+def tf2_msgs_env() -> dict[str, str]:
+    """Build tf2_msgs from the ROS wheels once (dev/build_tf2_msgs, cached); return the env that finds it.
+
+    The environment puts the package on PYTHONPATH and its libraries on LD_LIBRARY_PATH, for
+    subprocesses: the test process itself stays without tf2_msgs, as a pip install is.
+    """
+    result = subprocess.run(
+        [str(ROOT / 'dev' / 'build_tf2_msgs')], capture_output=True, text=True, stdin=subprocess.DEVNULL,
+        timeout=600, check=False,
+    )
+    assert result.returncode == 0, f'dev/build_tf2_msgs failed:\n{result.stderr}'
+    prefix = Path(result.stdout.strip().splitlines()[-1])
+    (site,) = prefix.glob('lib/python3*/site-packages')
+    paths = {'PYTHONPATH': str(site), 'LD_LIBRARY_PATH': str(prefix / 'lib')}
+    return {k: os.pathsep.join(filter(None, [v, os.environ.get(k, '')])) for k, v in paths.items()}

@@ -1,14 +1,15 @@
-"""Tests of the outputs' CDR fast path against the rosbags serialisation it stands in for."""
+"""Tests of the outputs' and TF's CDR fast path against the rosbags serialisation it stands in for."""
 
 from __future__ import annotations
 
 import math
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crane_wind_sim import config
-from crane_wind_sim.cdr import OutputEncoder
+from crane_wind_sim import config, frames
+from crane_wind_sim.cdr import OutputEncoder, TfEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
 from crane_wind_sim.interface import OUTPUTS, body_velocity, deserialize, output_messages, serialize
 
@@ -124,3 +125,43 @@ def test_encoder_matches_rosbags_for_utf8_frame_ids() -> None:
 def test_encoder_matches_rosbags_for_any_unicode_frame_ids(snap, frame_id, load_frame_id) -> None:
     """For any Unicode frame ids (non-ASCII too), every output's bytes are those rosbags serialises."""
     _assert_same_bytes(snap, frame_id, load_frame_id)
+
+
+# TF ------------------------------------------------------------------------------------------
+
+transforms7 = st.tuples(*[finite] * 7)
+frame_pairs = st.lists(st.tuples(st.text(max_size=12), st.text(max_size=12)), min_size=0, max_size=4)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31 * 10**9 - 1), frame_pairs.flatmap(
+    lambda pairs: st.tuples(st.just(pairs), st.lists(transforms7, min_size=len(pairs), max_size=len(pairs)))
+))
+def test_tf_encoder_matches_rosbags_for_any_frames_and_transforms(time_ns, case) -> None:
+    """For any frame ids (0 to 4 transforms, any Unicode), stamps and doubles, TFMessage bytes are rosbags'."""
+    pairs, transforms = case
+    data = TfEncoder(pairs).encode(time_ns, transforms)
+    assert data == serialize(frames.tf_message(time_ns, pairs, transforms))
+    back = deserialize(data, frames.TF_MSGTYPE)
+    assert [(t.header.frame_id, t.child_frame_id) for t in back.transforms] == list(pairs)
+    for t, values in zip(back.transforms, transforms, strict=True):
+        assert t.header.stamp.sec * 10**9 + t.header.stamp.nanosec == time_ns
+        v, q = t.transform.translation, t.transform.rotation
+        assert (v.x, v.y, v.z, q.x, q.y, q.z, q.w) == values
+
+
+def test_tf_encoder_matches_rosbags_for_a_simulated_run() -> None:
+    """The node's /tf and /tf_static of a slewing crane in wind encode as rosbags does."""
+    ids = frames.Frames('map', 'tip', 'hook_load', 'hook')
+    dynamic, static = TfEncoder(ids.dynamic()), TfEncoder(ids.static())
+    for snap in _simulated_snapshots()[::25]:
+        tfs = frames.dynamic_transforms(snap)
+        assert dynamic.encode(snap.time_ns, tfs) == serialize(frames.tf_message(snap.time_ns, ids.dynamic(), tfs))
+    hook = frames.static_transforms((0.1, -0.2, 0.425))
+    assert static.encode(0, hook) == serialize(frames.tf_message(0, ids.static(), hook))
+
+
+def test_tf_encoder_refuses_a_wrong_number_of_transforms() -> None:
+    """A transform too few is a ValueError naming both counts, not a short message."""
+    with pytest.raises(ValueError, match='1 transforms for 2 frames'):
+        TfEncoder((('world', 'a'), ('world', 'b'))).encode(0, [(0.0,) * 7])

@@ -57,7 +57,7 @@ from .. import cdr, config, interface, markers
 from ..core import DivergenceError, InputError, IntegrationError, ParameterError, Simulation, Snapshot, safety
 from ..core.simulation import MIN_TIP_HEIGHT
 from ..core.wind import GustMeter
-from . import convert, diagnostics, parameters, wind
+from . import convert, diagnostics, parameters, tf, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
 from .schedule import Schedule, percentiles
@@ -194,6 +194,7 @@ class CraneSimNode(Node):
         except Exception as exc:  # rclpy raises assorted types for bad qos_overrides values
             msg = f'invalid QoS override: {exc}'
             raise ParameterError(msg) from None
+        self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)
         leftover = sorted(n for n in self._parameter_overrides if not self.has_parameter(n))
         if leftover:
             names = ', '.join(repr(n) for n in leftover)
@@ -458,6 +459,8 @@ class CraneSimNode(Node):
                     level = self._assessment()
                     array = markers.marker_array(snap, self._markers, level=None if level is None else int(level.level))
                     self._markers_publisher.publish(interface.serialize(array))
+        if self._tf is not None:
+            self._tf.publish(snap)
         if self._clock_publisher is not None:
             self._clock_publisher.publish(convert.clock(snap.time_ns))
 
@@ -539,6 +542,8 @@ class CraneSimNode(Node):
         self._tip_gust.reset()
         self._tip_speed = None
         self._markers_last = None
+        if self._tf is not None:
+            self._tf.reset()
         self._error = ''
         self._diverged = ''
         self._last = self._good(self._sim.snapshot())

@@ -1,0 +1,85 @@
+"""The node's TF broadcaster: /tf each tick (or at tf_rate_hz of sim time) and /tf_static once.
+
+tf2_msgs is part of every ROS install but not of the PyPI wheels; without it the node publishes
+no TF and says so once at start (dev/build_tf2_msgs builds the package from wheels). The frames
+and their transforms are frames.py's; the bytes are packed by cdr.TfEncoder.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from .. import frames, markers
+from ..cdr import TfEncoder
+from ..core import Snapshot
+
+TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+"""tf2_ros's for /tf (DynamicBroadcasterQoS)."""
+TF_STATIC_QOS = QoSProfile(
+    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    history=HistoryPolicy.KEEP_LAST,
+)
+"""tf2_ros's for /tf_static (StaticBroadcasterQoS): late joiners get the static frames."""
+MISSING = 'tf2_msgs is not installed: no /tf or /tf_static (see docs/visualisation.md)'
+
+
+def tf_message_class() -> Any:
+    """Return rclpy's tf2_msgs/msg/TFMessage class, None if tf2_msgs does not import."""
+    try:
+        return importlib.import_module('tf2_msgs.msg').TFMessage
+    except ImportError:
+        return None
+
+
+class TfBroadcaster:
+    """Publishes the frames of frames.py for a node; publish() at each tick."""
+
+    def __init__(self, node: Node, values: Mapping[str, Any], hook_offset: Sequence[float], msg_class: Any) -> None:
+        """Create the publishers; the static frames go out at the first publish()."""
+        self._frames = frames.Frames.from_values(values)
+        self._encoder = TfEncoder(self._frames.dynamic())
+        self._static_encoder = TfEncoder(self._frames.static())
+        self._static = frames.static_transforms(hook_offset)
+        rate = values['tf_rate_hz']
+        self._period = None if rate == 0.0 else markers.period_ns(rate)
+        self._last: int | None = None
+        self._static_sent = False
+        self._publisher = node.create_publisher(msg_class, frames.TF_TOPIC, TF_QOS)
+        self._static_publisher = node.create_publisher(msg_class, frames.TF_STATIC_TOPIC, TF_STATIC_QOS)
+
+    def publish(self, snap: Snapshot) -> None:
+        """Publish /tf for a tick if due (and someone listens), /tf_static the first time."""
+        if not self._static_sent:
+            self._static_publisher.publish(self._static_encoder.encode(snap.time_ns, self._static))
+            self._static_sent = True
+        if self._period is not None:
+            if not markers.due(snap.time_ns, self._last, self._period):
+                return
+            self._last = snap.time_ns
+        if self._publisher.get_subscription_count():
+            self._publisher.publish(self._encoder.encode(snap.time_ns, frames.dynamic_transforms(snap)))
+
+    def reset(self) -> None:
+        """Start the rate's periods again (after ~/reset, at t = 0)."""
+        self._last = None
+
+
+def broadcaster(node: Node, values: Mapping[str, Any], hook_offset: Sequence[float]) -> TfBroadcaster | None:
+    """Return the node's TF broadcaster; None if publish_tf is off or tf2_msgs is missing (logged once).
+
+    Raises:
+        ParameterError: A frame id is invalid (frames.Frames.from_values).
+    """
+    if not values['publish_tf']:
+        return None
+    frames.Frames.from_values(values)  # bad frame ids are an error with or without tf2_msgs
+    cls = tf_message_class()
+    if cls is None:
+        node.get_logger().info(MISSING)
+        return None
+    return TfBroadcaster(node, values, hook_offset, cls)
