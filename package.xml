@@ -16,13 +16,16 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <!-- /tf and /tf_static; without it the node runs and publishes no TF (docs/visualisation.md). -->
+  <exec_depend>tf2_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <!-- rosbags (bag I/O) has no rosdep key: it is installed from pip, see requirements.txt. -->
+  <!-- rosbags (bag I/O) and foxglove-sdk (crane-wind-sim view) have no rosdep key: they are
+       installed from pip, see requirements.txt. -->
 
   <test_depend>python3-pytest</test_depend>
 

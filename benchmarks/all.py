@@ -4,7 +4,7 @@
 
 core_bench (the core's work-precision table beside scipy's solve_ivp), mujoco_bench (MuJoCo at
 equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
-node_bench (the node over DDS beside an empty rclpy node) and sweep_bench. --quick is passed to
+node_bench (the node over DDS beside an empty rclpy node), sweep_bench and tf_bench. --quick is passed to
 node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
 """
 
@@ -24,7 +24,7 @@ def main() -> int:
     parser.add_argument('--quick', action='store_true', help='shorter node runs')
     args = parser.parse_args()
     runs = [['core_bench.py'], ['mujoco_bench.py'], ['node_bench.py', *(['--quick'] if args.quick else [])],
-            ['sweep_bench.py']]
+            ['sweep_bench.py'], ['tf_bench.py']]
     failed = 0
     for run in runs:
         print(f'\n=== {" ".join(run)} ===', flush=True)

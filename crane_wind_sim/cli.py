@@ -45,6 +45,7 @@ def _parser() -> argparse.ArgumentParser:
     _play_parser(sub)
     _validate_parser(sub)
     _sweep_parser(sub)
+    _view_parser(sub)
     return parser
 
 
@@ -252,6 +253,8 @@ def _demo_parser(sub: Any) -> None:
                    help='put the anti_sway controller between the cycle and the crane (shaped slew)')
     p.add_argument('--domain-id', type=int, default=None, metavar='ID',
                    help='ROS domain (default: ROS_DOMAIN_ID if set, else a free one, printed)')
+    p.add_argument('--view', nargs='?', type=int, const=8765, default=None, metavar='PORT',
+                   help='also serve the run to Foxglove on ws://localhost:PORT (crane-wind-sim view; default 8765)')
 
 
 def demo(args: argparse.Namespace) -> int:
@@ -270,6 +273,7 @@ def _demo_live(args: argparse.Namespace) -> int:
     options = DemoOptions(
         out=args.out, storage=args.storage, rate=args.rate, wind_bag=args.wind_bag,
         wind_offset_s=args.wind_offset, anti_sway=args.anti_sway, domain_id=args.domain_id,
+        view_port=args.view,
     )
 
     def say(text: str) -> None:
@@ -551,6 +555,46 @@ def sweep(args: argparse.Namespace) -> int:
     return 0 if summary.failed == 0 else 1
 
 
+def _view_parser(sub: Any) -> None:
+    from .ros.view import DEFAULT_PORT
+
+    p = sub.add_parser(
+        'view', help='serve the live node to Foxglove over WebSocket (no ROS install or bridge needed)',
+        description='Subscribe to the simulator node\'s topics over DDS (raw CDR) and serve them as they are '
+        '(ROS 2 schemas, CDR) on a Foxglove WebSocket server on 127.0.0.1 (loopback only), with foxglove-sdk: '
+        'in the Foxglove app, Open connection, ws://localhost:PORT, then import foxglove/crane_wind_sim.json. '
+        'Default topics: the node\'s inputs and outputs, /clock, /diagnostics, its markers, /tf, /tf_static. '
+        'Ctrl-C or SIGTERM stops it.',
+    )
+    p.add_argument('topics', nargs='*', metavar='TOPIC', help='absolute topic names (default: as above)')
+    p.add_argument('-a', '--all', action='store_true', dest='all_topics',
+                   help='serve every published topic (but /rosout and /parameter_events)')
+    p.add_argument('--port', type=int, default=DEFAULT_PORT,
+                   help=f'TCP port on 127.0.0.1 (default: {DEFAULT_PORT}; 0 takes a free one, printed)')
+    p.add_argument('--namespace', default='/', help="the simulator node's namespace (default: /)")
+    p.add_argument('--node', default=config.NODE_NAME,
+                   help=f"the simulator node's name, for its ~/ topics (default: {config.NODE_NAME})")
+    p.add_argument('--duration', type=float, default=None, metavar='S', help='stop after S seconds (wall time)')
+
+
+def view(args: argparse.Namespace) -> None:
+    """Serve the live topics to Foxglove until Ctrl-C, SIGTERM or --duration."""
+    if args.all_topics and args.topics:
+        msg = 'give topics or --all, not both'
+        raise CliError(msg)
+    with _ros_errors():
+        from .ros.view import ViewError, ViewOptions
+        from .ros.view import view as serve
+
+        try:
+            serve(ViewOptions(
+                port=args.port, topics=tuple(args.topics), all_topics=args.all_topics,
+                namespace=args.namespace, node=args.node, duration_s=args.duration,
+            ))
+        except ViewError as exc:
+            raise CliError(str(exc)) from None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit code."""
     args = _parser().parse_args(argv)
@@ -569,6 +613,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return validate(args)
         elif args.command == 'sweep':
             return sweep(args)
+        elif args.command == 'view':
+            view(args)
     except (CliError, ParameterError, InputError, BagError, IntegrationError) as exc:
         print(f'{PROG}: error: {exc}', file=sys.stderr)
         return 2

@@ -13,6 +13,8 @@ Every part is its own process on one ROS domain, talking over DDS:
     crane-wind-sim record  the node's inputs and outputs, /clock, /diagnostics and its markers
                          (receive times; the messages are stamped in sim time), into
                          OUT/live-crane-cycle/
+    crane-wind-sim view  (with view_port) the node's topics served to Foxglove on
+                         ws://localhost:view_port (docs/visualisation.md)
 
 The parts start at once; the demo waits until the recorder has subscribed to every topic and
 stored the node's parameters, and the cycle publisher hears /clock (so the node hears it: they
@@ -78,6 +80,8 @@ class DemoOptions(NamedTuple):
     anti_sway: bool = False
     domain_id: int | None = None
     """None: ROS_DOMAIN_ID if set, else a free one."""
+    view_port: int | None = None
+    """Serve the run to Foxglove on this port (crane-wind-sim view); None: no viewer."""
     setup_timeout_s: float = 90.0
 
 
@@ -243,6 +247,8 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
                                   '-p', 'start_on_request:=true', '-r', f'joint_commands:={commands}'])
         if options.anti_sway:
             start('anti_sway', ['-m', 'crane_wind_sim.ros.anti_sway'])
+        if options.view_port is not None:
+            start('view', ['-m', 'crane_wind_sim', 'view', '--port', str(options.view_port)])
         start('play', ['-m', 'crane_wind_sim', 'play', str(wind), '--start-paused', '--rate', f'{rate:g}',
                        '--start-offset', f'{options.wind_offset_s:g}', '--playback-duration', f'{duration:g}'])
 
@@ -260,6 +266,10 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
         wait_for(lambda: all(probe.subscribed_by(t, 'crane_wind_sim_recorder') for t in recorded), spin,
                  timeout=timeout, what='the recorder to subscribe to the node, the player and the commands')
         wait_for(lambda: _has_parameters(bag), spin, timeout=timeout, what="the node's parameters in the recording")
+        if options.view_port is not None:
+            wait_for(lambda: probe.subscribed_by('/load/pose', 'crane_wind_sim_view'), spin, timeout=timeout,
+                     what='the Foxglove viewer')
+            log(f'Foxglove: Open connection, ws://localhost:{options.view_port}; layout foxglove/crane_wind_sim.json')
         if options.anti_sway:
             wait_for(lambda: probe.subscribed_by('/operator/joint_commands', 'anti_sway')
                      and probe.subscribed_by('/joint_states', 'anti_sway'), spin, timeout=timeout,

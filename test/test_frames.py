@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -86,3 +87,12 @@ def test_rviz_config_has_a_tf_display() -> None:
     assert display['Enabled'] is True
     assert display['Frames']['All Enabled'] is True
     assert display['Show Names'] is True
+
+
+def test_foxglove_layout_labels_the_tf_frames() -> None:
+    """The Foxglove layout's 3D panel follows world and names the TF frames it draws."""
+    root = Path(__file__).resolve().parents[1]
+    layout = json.loads((root / 'foxglove' / 'crane_wind_sim.json').read_text(encoding='utf-8'))
+    panel = layout['configById']['3D!crane']
+    assert panel['followTf'] == 'world'
+    assert panel['scene']['transforms']['showLabel'] is True
