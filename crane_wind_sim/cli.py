@@ -231,6 +231,7 @@ def plot(args: argparse.Namespace) -> list[Path]:
 
 def _demo_parser(sub: Any) -> None:
     from .demo import WIND_OFFSET_S
+    from .ros.view import DEFAULT_PORT
 
     p = sub.add_parser(
         'demo', help="the main job: the paper's working cycle on the live node under real gusts (out/)",
@@ -253,8 +254,9 @@ def _demo_parser(sub: Any) -> None:
                    help='put the anti_sway controller between the cycle and the crane (shaped slew)')
     p.add_argument('--domain-id', type=int, default=None, metavar='ID',
                    help='ROS domain (default: ROS_DOMAIN_ID if set, else a free one, printed)')
-    p.add_argument('--view', nargs='?', type=int, const=8765, default=None, metavar='PORT',
-                   help='also serve the run to Foxglove on ws://localhost:PORT (crane-wind-sim view; default 8765)')
+    p.add_argument('--view', nargs='?', type=int, const=DEFAULT_PORT, default=None, metavar='PORT',
+                   help=f'also serve the run to Foxglove on ws://localhost:PORT (crane-wind-sim view; '
+                   f'default {DEFAULT_PORT})')
 
 
 def demo(args: argparse.Namespace) -> int:

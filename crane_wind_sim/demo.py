@@ -185,6 +185,9 @@ def _check(options: DemoOptions) -> Path:
     if options.wind_offset_s < 0.0:
         msg = f'--wind-offset must not be negative, got {options.wind_offset_s!r}'
         raise ParameterError(msg)
+    if options.view_port is not None and not 1 <= options.view_port <= 65535:
+        msg = f'--view port must be in 1..65535, got {options.view_port}'
+        raise ParameterError(msg)
     return wind
 
 

@@ -256,3 +256,13 @@ def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, s
     slews = [store.deserialize_cdr(data, WATCHED['/joint_states']).position[0] for _, data in got['/joint_states']]
     assert len(slews) >= 20 and all(math.isfinite(v) for v in slews)
     assert all(len(store.deserialize_cdr(data, frames.TF_MSGTYPE).transforms) == 2 for _, data in got['/tf'])
+
+
+def test_demo_view_refuses_a_bad_port() -> None:
+    """demo --view 0 (or above 65535) ends at once with one line: the demo prints the port to connect to."""
+    result = subprocess.run(
+        [sys.executable, '-m', 'crane_wind_sim', 'demo', '--view', '0'], cwd=ROOT,
+        capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=60, check=False,
+    )
+    assert result.returncode == 2
+    assert result.stderr.strip().splitlines() == ['crane-wind-sim: error: --view port must be in 1..65535, got 0']
