@@ -6,6 +6,7 @@ output has a fixed layout once its frame ids are fixed: constant bytes (strings,
 lengths, zero covariances, padding) between runs of numbers. OutputEncoder works that layout
 out once and then packs each message with one struct call per run. The bytes are those of
 interface.serialize(interface.output_messages(...)[key]), byte for byte (test/test_cdr.py).
+TfEncoder does the same for /tf and /tf_static (frames.py), with a stamp in every transform.
 
 CDR as ROS 2 writes it: a 4-byte encapsulation header (little endian), then each field aligned
 to its size counted from the end of that header; strings as a uint32 length (with the

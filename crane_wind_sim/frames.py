@@ -1,13 +1,13 @@
 """The simulator's coordinate frames as TF transforms (tf2_msgs/msg/TFMessage), without ROS.
 
-    parent     child              where                                  changes
-    frame_id   boom_tip_frame_id  the boom tip (the rope's upper end), z   every tick (/tf)
-                                  up, x along the jib's horizontal
-                                  direction (turned by the slew angle)
-    frame_id   load_frame_id      the load's centre of mass, axes along  every tick (/tf)
-                                  the box's edges a, b, c (body frame)
-    load       hook_frame_id      the hook point, load.hook_offset in    never (/tf_static)
-                                  the body frame, axes the load's
+    parent         child              where                                changes
+    frame_id       boom_tip_frame_id  the boom tip (the rope's upper end);   every tick (/tf)
+                                      z up, x along the jib's horizontal
+                                      direction (turned by the slew angle)
+    frame_id       load_frame_id      the load's centre of mass, axes along  every tick (/tf)
+                                      the box's edges a, b, c (body frame)
+    load_frame_id  hook_frame_id      the hook point, load.hook_offset in    never (/tf_static)
+                                      the body frame, axes the load's
 
 A transform is (x, y, z, qx, qy, qz, qw): the child's origin in the parent's frame and the
 rotation from the child's axes to the parent's, in the order of geometry_msgs/Transform. The
