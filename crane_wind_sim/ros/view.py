@@ -175,11 +175,14 @@ def view(
     """Serve until SIGINT, SIGTERM, stop or the duration; return the messages served per topic.
 
     Raises:
-        ViewError: A bad option, or the port is taken.
+        ViewError: A bad option, the port is taken, or foxglove-sdk is missing.
     """
-    import foxglove
-
     topics = _check(options)
+    try:
+        import foxglove
+    except ImportError:
+        msg = 'foxglove-sdk is not installed (pip install -r requirements.txt installs it)'
+        raise ViewError(msg) from None
     wanted = set(topics)
 
     def select(topic: str) -> bool:
