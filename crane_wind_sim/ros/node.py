@@ -194,12 +194,12 @@ class CraneSimNode(Node):
         except Exception as exc:  # rclpy raises assorted types for bad qos_overrides values
             msg = f'invalid QoS override: {exc}'
             raise ParameterError(msg) from None
-        self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)
         leftover = sorted(n for n in self._parameter_overrides if not self.has_parameter(n))
         if leftover:
             names = ', '.join(repr(n) for n in leftover)
             msg = f'unknown parameter{"s" if len(leftover) > 1 else ""} {names} (no such topic or QoS policy)'
             raise ParameterError(msg)
+        self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
