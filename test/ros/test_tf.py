@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -16,7 +17,7 @@ from crane_wind_sim import frames, interface
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.ros.tf import MISSING
 
-from .support import ROOT, Process, probing, ros_args
+from .support import ROOT, Process, probing, ros_args, run_to_exit
 
 T = interface.TYPESTORE.types
 STARTUP_S = 60.0
@@ -38,9 +39,7 @@ def _record(out: Path, env: dict[str, str]) -> subprocess.Popen[str]:
 
 
 def _run_and_record(tmp_path: Path, domain_id: int, env: dict[str, str], params: dict) -> dict[str, list]:
-    """Run the node slewing in wind, record RECORDED after it has started; return topic -> [(t, msg)]."""
-    import os
-
+    """Run the node slewing in wind, record RECORDED after it has started; return topic -> messages."""
     env = {**os.environ, **env}
     node = Process(ros_args({'commands.timeout': 0.0, 'wind.timeout': 0.0, **params}), env=env)
     recorder = None
@@ -155,8 +154,6 @@ def test_publish_tf_false_turns_tf_off(ros_domain_id: int, tf2_msgs_env: dict[st
 
 def test_bad_tf_frame_id_ends_the_executable_with_one_line() -> None:
     """A TF frame id that tf2 would refuse ends the node at start, naming the parameter (exit 2)."""
-    from .support import run_to_exit
-
     result = run_to_exit(ros_args({'hook_frame_id': '/hook'}))
     assert result.returncode == 2
     assert result.stderr.strip().splitlines() == [
