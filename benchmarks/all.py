@@ -4,9 +4,9 @@
 
 core_bench (the core's work-precision table beside scipy's solve_ivp), mujoco_bench (MuJoCo at
 equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
-node_bench (the node over DDS beside an empty rclpy node), sweep_bench and animate_bench (the
-cycle's GIF). --quick is passed to node_bench (shorter runs, 600 s of sim time for the memory
-figure instead of an hour).
+node_bench (the node over DDS beside an empty rclpy node), sweep_bench, animate_bench (the
+cycle's GIF) and tf_bench. --quick is passed to node_bench (shorter runs, 600 s of sim time for
+the memory figure instead of an hour).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ def main() -> int:
     parser.add_argument('--quick', action='store_true', help='shorter node runs')
     args = parser.parse_args()
     runs = [['core_bench.py'], ['mujoco_bench.py'], ['node_bench.py', *(['--quick'] if args.quick else [])],
-            ['sweep_bench.py'], ['animate_bench.py']]
+            ['sweep_bench.py'], ['animate_bench.py'], ['tf_bench.py']]
     failed = 0
     for run in runs:
         print(f'\n=== {" ".join(run)} ===', flush=True)

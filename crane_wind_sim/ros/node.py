@@ -66,7 +66,7 @@ from ..core import (
 )
 from ..core.simulation import MIN_TIP_HEIGHT
 from ..core.wind import GustMeter
-from . import convert, diagnostics, parameters, wind
+from . import convert, diagnostics, parameters, tf, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
 from .schedule import Schedule, percentiles
@@ -213,6 +213,7 @@ class CraneSimNode(Node):
             names = ', '.join(repr(n) for n in leftover)
             msg = f'unknown parameter{"s" if len(leftover) > 1 else ""} {names} (no such topic or QoS policy)'
             raise ParameterError(msg)
+        self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
@@ -507,6 +508,8 @@ class CraneSimNode(Node):
                     level = self._assessment()
                     array = markers.marker_array(snap, self._markers, level=None if level is None else int(level.level))
                     self._markers_publisher.publish(interface.serialize(array))
+        if self._tf is not None:
+            self._tf.publish(snap)
         if self._clock_publisher is not None:
             self._clock_publisher.publish(convert.clock(snap.time_ns))
 
@@ -589,6 +592,8 @@ class CraneSimNode(Node):
         self._tip_speed = None
         self._markers_last = None
         self._announced = self._announced_values = None
+        if self._tf is not None:
+            self._tf.reset()
         self._error = ''
         self._diverged = ''
         self._last = self._good(self._sim.snapshot())
