@@ -297,17 +297,42 @@ def messages(
     return [(key, _message(key, stamp, vector, frame_id)) for key in spec.keys()]  # type: ignore[arg-type]
 
 
+def message_times(spec: WindSpec, *, duration: float) -> list[int]:
+    """Return when the messages of a spec go out from t = 0 to duration (s): round(k * 1e9 / rate) ns."""
+    period_ns = 1e9 / spec.rate_hz
+    count = math.floor(duration * spec.rate_hz + 1e-9) + 1
+    return [round(k * period_ns) for k in range(count)]
+
+
 def input_messages(spec: WindSpec, *, duration: float, frame_id: str = 'world') -> list[InputMessage]:
     """Return the input messages of a spec from t = 0 to duration (s), every 1/rate, for the offline loop.
 
     Message k is at round(k * 1e9 / rate) ns, so that a rate dividing the tick rate lands on ticks.
     """
-    period_ns = 1e9 / spec.rate_hz
-    count = math.floor(duration * spec.rate_hz + 1e-9) + 1
-    times = [round(k * period_ns) for k in range(count)]
+    times = message_times(spec, duration=duration)
     world = spec.world(np.array(times) * 1e-9).tolist()
     return [
         InputMessage(t, key, _message(key, t, tuple(v), frame_id))  # type: ignore[arg-type]
         for t, v in zip(times, world)
         for key in spec.keys()
     ]
+
+
+def held_wind(spec: WindSpec, ticks_ns: npt.ArrayLike, *, duration: float, wind_direction: float) -> np.ndarray:
+    """Return the wind vector (n, 3) a simulation holds at each tick fed input_messages(spec, duration).
+
+    A message takes effect at the first tick at or after it (as in the offline loop); a wind/speed
+    message blows towards the simulator's wind_direction (rad, ENU), as Simulation.set_wind_speed
+    does; with topic both the velocity, applied last, is in force. Calm before the first message.
+    """
+    times = message_times(spec, duration=duration)
+    world = spec.world(np.array(times) * 1e-9).tolist()
+    if spec.topic == 'speed':
+        c, s = math.cos(wind_direction), math.sin(wind_direction)
+        world = [[math.hypot(v[0], v[1]) * c, math.hypot(v[0], v[1]) * s, 0.0] for v in world]
+    ticks = np.asarray(ticks_ns, dtype=np.int64)
+    index = np.searchsorted(np.array(times, dtype=np.int64), ticks, side='right') - 1
+    out = np.zeros((ticks.size, 3))
+    held = index >= 0
+    out[held] = np.array(world)[index[held]]
+    return out

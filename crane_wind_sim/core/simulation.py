@@ -311,6 +311,11 @@ class Simulation:
         return self._y.copy()
 
     @property
+    def joints(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Return the joint positions and velocities now, JOINT_NAMES order (rad, m, rad/s, m/s)."""
+        return tuple(self._q), tuple(self._qd)
+
+    @property
     def last_tick(self) -> TickStats:
         """Return the integrator's statistics of the last tick."""
         return self._stats

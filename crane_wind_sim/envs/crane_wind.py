@@ -1,0 +1,207 @@
+"""CraneWind-v0: the simulator as a Gymnasium environment, for controller design outside ROS.
+
+One env step holds the action (velocity commands of the chosen joints) and the wind for
+ticks_per_step ticks of the core at the parameters' rate_hz, exactly as the node and the offline
+simulator step it (core.Simulation), and returns the swing, the joints and the wind at the load
+(rewards.OBSERVATION_NAMES). The wind is a `--wind` source spec (wind_spec.SPEC_HELP) fed as the
+offline simulator feeds it: a message every 1/rate from t = 0, in force from the first tick at or
+after it. See docs/controller-design.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .. import config
+from ..core import JOINT_NAMES, ParameterError, SimParams, Simulation
+from ..core.batch import OBSERVATION_SIZE, observe_into
+from ..core.load import N_CONSTS
+from ..core.simulation import A_CRANE, A_TIP, A_WIND, N_ARGS, joint_index
+from ..core.wind import Kaimal
+from ..wind_spec import WindSpec, held_wind, parse_wind_spec
+from .rewards import SlewToTarget
+
+Reward = Callable[[np.ndarray, np.ndarray, float], Any]
+
+
+def resolve_params(
+    params: SimParams | None, param_files: Sequence[str | Path], overrides: Sequence[str]
+) -> SimParams:
+    """Return the parameters: params as given, or the node's parameter files and -p overrides mapped as the node maps them.
+
+    Raises:
+        ParameterError: Both params and files or overrides, or a bad file or value.
+    """
+    if params is not None:
+        if param_files or overrides:
+            msg = 'give params or param_files/overrides, not both'
+            raise ParameterError(msg)
+        return params
+    return config.to_sim_params(config.resolve(list(param_files), list(overrides)))
+
+
+def wind_spec(wind: str | WindSpec | None) -> WindSpec | None:
+    """Return the parsed wind source (None: calm).
+
+    Raises:
+        ParameterError, InputError: A bad spec or recorded file.
+    """
+    if wind is None or isinstance(wind, WindSpec):
+        return wind
+    return parse_wind_spec(wind)
+
+
+def reseeded(spec: WindSpec | None, rng: np.random.Generator) -> WindSpec | None:
+    """Return spec with its turbulence (a Kaimal source) drawn anew from rng; other sources as they are."""
+    if spec is None or not isinstance(spec.source, Kaimal):
+        return spec
+    seed = int(rng.integers(0, 2**31 - 1))
+    return spec._replace(source=dataclasses.replace(spec.source, seed=seed))
+
+
+def piece_args(sim: Simulation) -> np.ndarray:
+    """Return the argument array observe_into() takes for sim (constants, crane, tip flag; calm)."""
+    p = sim.params
+    args = np.zeros(N_ARGS)
+    args[:N_CONSTS] = sim.model.consts
+    args[A_CRANE] = p.crane.pivot_radius
+    args[A_CRANE + 1] = p.crane.pivot_height
+    args[A_TIP] = float(p.aero.profile == 'power_law' and p.aero.anemometer_mount == 'boom_tip')
+    return args
+
+
+class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
+    """The crane and its swinging load under wind (see the module doc and docs/controller-design.md).
+
+    Action: Box of the chosen joints' velocity commands, within their speed limits (rad/s, m/s).
+    Observation: Box of 15, rewards.OBSERVATION_NAMES. Reward: reward(observation, action, dt),
+    by default rewards.SlewToTarget. Terminated: never (the task goes on); truncated at episode_s.
+    """
+
+    metadata = {'render_modes': []}  # noqa: RUF012 - gymnasium's class attribute
+
+    def __init__(
+        self,
+        *,
+        params: SimParams | None = None,
+        param_files: Sequence[str | Path] = (),
+        overrides: Sequence[str] = (),
+        joints: Sequence[str] = ('slew',),
+        wind: str | WindSpec | None = None,
+        random_turbulence: bool = True,
+        reward: Reward | None = None,
+        target_slew: float | None = None,
+        ticks_per_step: int = 5,
+        episode_s: float = 30.0,
+        render_mode: str | None = None,
+    ) -> None:
+        """Build the environment.
+
+        Args:
+            params: The core's parameters; or else
+            param_files: the node's parameter files, in order, and
+            overrides: 'name:=value' overrides, as `simulate --params ... -p ...`.
+            joints: The joints the action commands (JOINT_NAMES); the others hold.
+            wind: A `--wind` spec ('kaimal:mean=12,seed=3'), a parsed WindSpec, or None (calm).
+            random_turbulence: Draw a Kaimal source's seed from the env's generator at each reset
+                (reset(seed=...) makes it reproducible); False keeps the spec's seed.
+            reward: reward(observation, action, dt) -> float; default SlewToTarget(target_slew).
+            target_slew: The default reward's target, rad (default: initial slew + pi/2).
+            ticks_per_step: Core ticks of 1/rate_hz per env step (>= 1).
+            episode_s: Sim seconds to truncation (> 0).
+            render_mode: None (nothing is rendered).
+
+        Raises:
+            ParameterError: A bad parameter, joint, spec or setting.
+        """
+        self.params = resolve_params(params, param_files, overrides)
+        try:
+            self.joints = tuple(JOINT_NAMES[joint_index(j)] for j in joints)
+        except Exception as exc:
+            raise ParameterError(str(exc)) from None
+        if not self.joints or len(set(self.joints)) != len(self.joints):
+            msg = f'joints must name distinct joints of {", ".join(JOINT_NAMES)}, got {list(joints)!r}'
+            raise ParameterError(msg)
+        if int(ticks_per_step) != ticks_per_step or ticks_per_step < 1:
+            msg = f'ticks_per_step must be a positive integer, got {ticks_per_step!r}'
+            raise ParameterError(msg)
+        if not (math.isfinite(episode_s) and episode_s > 0.0):
+            msg = f'episode_s must be positive, got {episode_s!r}'
+            raise ParameterError(msg)
+        if render_mode is not None:
+            msg = f'render_mode must be None (nothing is rendered), got {render_mode!r}'
+            raise ParameterError(msg)
+        self.render_mode = render_mode
+        self.ticks_per_step = int(ticks_per_step)
+        self.episode_s = float(episode_s)
+        self.wind = wind_spec(wind)
+        self.random_turbulence = bool(random_turbulence)
+        p = self.params
+        self._indices = [JOINT_NAMES.index(j) for j in self.joints]
+        vmax = np.array([p.crane.limits[j].max_velocity for j in self._indices])
+        self.action_space = gym.spaces.Box(-vmax, vmax, dtype=np.float64)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float64)
+        self.target_slew = p.crane.initial_slew + 0.5 * math.pi if target_slew is None else float(target_slew)
+        self.reward = reward if reward is not None else SlewToTarget(self.target_slew)
+        self.dt_ns = p.integrator.dt_ns
+        self.step_s = self.ticks_per_step * self.dt_ns * 1e-9
+        self._steps = math.ceil(round(self.episode_s * 1e9) / (self.dt_ns * self.ticks_per_step) - 1e-9)
+        self.simulation = Simulation(p)
+        self._args = piece_args(self.simulation)
+        self._winds = np.zeros((0, 3))
+        self._step = 0
+
+    def wind_schedule(self, spec: WindSpec | None) -> np.ndarray:
+        """Return the wind in force at every tick of an episode (ticks, 3), world, at the anemometer."""
+        ticks = np.arange(self._steps * self.ticks_per_step + 1, dtype=np.int64) * self.dt_ns
+        if spec is None:
+            return np.zeros((ticks.size, 3))
+        return held_wind(spec, ticks, duration=self.episode_s, wind_direction=self.params.inputs.wind_direction)
+
+    def _observe(self) -> np.ndarray:
+        y = self.simulation.state
+        q, qd = self.simulation.joints
+        out = np.empty(OBSERVATION_SIZE)
+        observe_into(y, np.array(q), np.array(qd), self._args, out)
+        return out
+
+    def _set_wind(self, tick: int) -> None:
+        w = self._winds[min(tick, self._winds.shape[0] - 1)]
+        self.simulation.set_wind((w[0], w[1], w[2]))
+        self._args[A_WIND:A_WIND + 3] = w
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode at the parameters' initial state, at rest; a new turbulence if random_turbulence."""
+        super().reset(seed=seed)
+        spec = reseeded(self.wind, self.np_random) if self.random_turbulence else self.wind
+        self.episode_wind = spec
+        self._winds = self.wind_schedule(spec)
+        self.simulation.reset()
+        self._step = 0
+        self._set_wind(0)
+        return self._observe(), {'time_s': 0.0}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Command the joints' velocities, advance ticks_per_step ticks; return (obs, reward, terminated, truncated, info)."""
+        act = np.asarray(action, dtype=np.float64).reshape(len(self._indices))
+        sim = self.simulation
+        base = self._step * self.ticks_per_step
+        for k in range(self.ticks_per_step):
+            self._set_wind(base + k)
+            for j, v in zip(self._indices, act.tolist()):
+                sim.command_velocity(j, v)
+            sim.advance()
+        self._step += 1
+        self._args[A_WIND:A_WIND + 3] = self._winds[min(base + self.ticks_per_step, self._winds.shape[0] - 1)]
+        # The wind observed is the one in force over the next tick (set again at its start).
+        obs = self._observe()
+        reward = float(self.reward(obs, act, self.step_s))
+        truncated = self._step >= self._steps
+        return obs, reward, False, truncated, {'time_s': sim.time_ns * 1e-9}
