@@ -45,6 +45,9 @@ def _parser() -> argparse.ArgumentParser:
     _play_parser(sub)
     _validate_parser(sub)
     _sweep_parser(sub)
+    from .fmu.build import add_parser as _fmu_parser
+
+    _fmu_parser(sub)
     return parser
 
 
@@ -569,6 +572,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return validate(args)
         elif args.command == 'sweep':
             return sweep(args)
+        elif args.command == 'fmu':
+            from .fmu.build import FmuError, run as build_fmu
+
+            try:
+                build_fmu(args)
+            except FmuError as exc:
+                raise CliError(str(exc)) from None
     except (CliError, ParameterError, InputError, BagError, IntegrationError) as exc:
         print(f'{PROG}: error: {exc}', file=sys.stderr)
         return 2

@@ -1,0 +1,103 @@
+"""Building the FMU: `crane-wind-sim fmu OUT.fmu` (pythonfmu's builder on slave.py).
+
+The FMU holds a two-line model script whose class derives from slave.CraneWindSimSlave, the
+resolved parameter file, and pythonfmu's prebuilt FMI binaries (linux64, win64: no compiler is
+needed). It runs where a Python with crane_wind_sim installed can be loaded (needsExecutionTool).
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from .. import config
+
+PARAMETER_FILE = 'crane_wind_sim_parameters.yaml'
+"""The baked parameter file's name in the FMU's resources."""
+
+MODEL_NAME = 'CraneWindSim'
+"""The FMU's model name and model identifier (binaries/<platform>/CraneWindSim.so)."""
+
+INSTANCES_PER_PROCESS = 100_000
+"""How many times the FMU can be instantiated in one process (see _SCRIPT)."""
+
+# pythonfmu 0.7.0's FMI wrapper (PySlaveInstance.cpp, findClass) drops one reference to the
+# model module's namespace that it does not own at every instantiation; at the second instance in
+# a process the namespace is gone ("module has no attribute ...", PythonFMU issue #228). The
+# script holds that many references to it, so that the wrapper's releases never free it.
+_SCRIPT = f'''"""The crane_wind_sim FMU's model: crane_wind_sim.fmu.slave.CraneWindSimSlave."""
+
+from crane_wind_sim.fmu.slave import CraneWindSimSlave
+
+_NAMESPACE_REFERENCES = [globals()] * {INSTANCES_PER_PROCESS}
+
+
+class {MODEL_NAME}(CraneWindSimSlave):
+    """The simulator with the parameters baked into this FMU's resources."""
+'''
+
+
+class FmuError(Exception):
+    """The FMU could not be built."""
+
+
+def build_fmu(out: str | Path, *, param_files: Sequence[str | Path] = (), overrides: Sequence[str] = (),
+              overwrite: bool = False) -> Path:
+    """Build the FMI 2.0 co-simulation FMU with these parameters baked in; return its path.
+
+    Raises:
+        ParameterError: A bad parameter file or override.
+        FmuError: out is not a .fmu path, exists (without overwrite), or the build failed.
+    """
+    from pythonfmu.builder import FmuBuilder
+
+    out = Path(out)
+    if out.suffix != '.fmu':
+        msg = f'{out}: an FMU file name must end in .fmu'
+        raise FmuError(msg)
+    if out.exists() and not overwrite:
+        msg = f'{out}: exists already (--overwrite replaces it)'
+        raise FmuError(msg)
+    values = config.resolve(list(param_files), list(overrides))
+    config.to_sim_params(values)  # refuse inconsistent parameters now, not inside the FMU
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix='crane_wind_sim_fmu_') as tmp:
+        work = Path(tmp)
+        script = work / f'{MODEL_NAME}.py'
+        script.write_text(_SCRIPT, encoding='utf-8')
+        params = work / PARAMETER_FILE
+        params.write_text(config.dump_param_file(values), encoding='utf-8')
+        partial = out.with_name(f'.{out.stem}.partial.fmu')
+        try:
+            FmuBuilder.build_FMU(script, dest=partial, project_files=[params])
+        except Exception as exc:
+            partial.unlink(missing_ok=True)
+            msg = f'{out}: building the FMU failed: {exc}'
+            raise FmuError(msg) from None
+        partial.replace(out)
+    return out
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001 - argparse's own type
+    """Add the `fmu` subcommand to the CLI's subparsers."""
+    p = sub.add_parser(
+        'fmu', help='build an FMI 2.0 co-simulation FMU of the simulator (for co-simulation tools)',
+        description='Build an FMI 2.0 co-simulation FMU (pythonfmu): inputs the joint velocity commands and the '
+        "wind vector, outputs the load's pose, Bryant angles, rope tension and joint positions, the parameters "
+        'of --params/-p baked in and settable as FMU parameters. See docs/controller-design.md.',
+    )
+    p.add_argument('out', type=Path, metavar='OUT.fmu', help='the FMU file to write')
+    p.add_argument('--params', action='append', type=Path, default=[], metavar='FILE',
+                   help='ROS 2 parameter file (/**/crane_wind_sim: ros__parameters:), repeatable, in order')
+    p.add_argument('-p', '--param', action='append', default=[], metavar='NAME:=VALUE',
+                   help='parameter override, as ros2 run ... -p NAME:=VALUE; repeatable')
+    p.add_argument('--overwrite', action='store_true', help='replace an existing FMU')
+
+
+def run(args: argparse.Namespace) -> Path:
+    """Build the FMU of the parsed arguments; print its path."""
+    path = build_fmu(args.out, param_files=args.params, overrides=args.param, overwrite=args.overwrite)
+    print(path)
+    return path

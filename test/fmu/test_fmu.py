@@ -1,0 +1,137 @@
+"""Tests of the FMU: built by `crane-wind-sim fmu`, validated and simulated by fmpy against `simulate`."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+from crane_wind_sim.bag import BagWriter, read_messages
+from crane_wind_sim.cli import main
+from crane_wind_sim.control.cycle import cycle_velocities
+from crane_wind_sim.core import JOINT_NAMES
+from crane_wind_sim.fmu.slave import INPUTS, OUTPUTS
+from crane_wind_sim.interface import INPUTS as TOPICS
+from crane_wind_sim.interface import resolve
+from crane_wind_sim.scenarios import SCENARIOS, crane_cycle_commands
+from crane_wind_sim.wind_spec import held_wind, parse_wind_spec
+
+CRANE = str(SCENARIOS['paper-crane-cycle'].param_path())
+STEP = 0.05
+
+
+@pytest.fixture(scope='module')
+def crane_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The paper's crane as an FMU, built by the CLI."""
+    out = tmp_path_factory.mktemp('fmu') / 'crane.fmu'
+    assert main(['fmu', str(out), '--params', CRANE]) == 0
+    return out
+
+
+def _signals(times: np.ndarray, commands: np.ndarray, wind: np.ndarray) -> np.ndarray:
+    sig = np.zeros(times.size, dtype=[('time', float)] + [(n, float) for n in INPUTS])
+    sig['time'] = times
+    for j, name in enumerate(JOINT_NAMES):
+        sig[f'joint_commands.{name}'] = commands[:, j]
+    for i, axis in enumerate('xyz'):
+        sig[f'wind_velocity.{axis}'] = wind[:, i]
+    return sig
+
+
+def test_fmu_passes_fmpys_validation(crane_fmu: Path) -> None:
+    """fmpy finds no problem in the FMU; it is FMI 2.0 co-simulation with the documented variables."""
+    assert validate_fmu(str(crane_fmu)) == []
+    md = read_model_description(str(crane_fmu))
+    assert md.fmiVersion == '2.0' and md.coSimulation is not None
+    by_causality: dict[str, set[str]] = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, set()).add(v.name)
+    assert by_causality['input'] == set(INPUTS)
+    assert by_causality['output'] == set(OUTPUTS)
+    assert {'load.mass', 'rope.length', 'load.size[3]', 'wind.profile'} <= by_causality['parameter']
+    assert float(next(v for v in md.modelVariables if v.name == 'load.mass').start) == 1200.0
+
+
+def test_fmu_and_simulate_give_the_same_trajectory(crane_fmu: Path, tmp_path: Path) -> None:
+    """The paper's cycle under an EOG through the FMU (fmpy) and through `simulate` agree to 1e-9 m, 1e-6 N."""
+    duration = 12.0
+    spec = 'eog:mean=8,gust=6,start=2'
+    bag = tmp_path / 'commands'
+    with BagWriter(bag) as writer:
+        topic = resolve(TOPICS['joint_commands'].name)
+        writer.add_topic(topic, TOPICS['joint_commands'].msgtype)
+        for m in crane_cycle_commands(duration):
+            writer.write(topic, m.time_ns, m.msg)
+    out = tmp_path / 'sim'
+    assert main(['simulate', '--params', CRANE, '--inputs', str(bag), '--wind', spec,
+                 '--duration', str(duration), '--out', str(out), '--quiet']) == 0
+    topics = {'/load/pose': 'geometry_msgs/msg/PoseStamped', '/rope/tension': 'geometry_msgs/msg/WrenchStamped',
+              '/joint_states': 'sensor_msgs/msg/JointState'}
+    recorded: dict[str, dict[int, object]] = {t: {} for t in topics}
+    for m in read_messages(out, topics=topics):
+        recorded[m.topic][m.time_ns] = m.msg
+
+    n = round(duration / STEP)
+    times = np.arange(n + 1) * STEP
+    ticks = np.round(times * 1e9).astype(np.int64)
+    commands = np.array([cycle_velocities(t) for t in times])
+    wind = held_wind(parse_wind_spec(spec), ticks, duration=duration, wind_direction=0.0)
+    result = simulate_fmu(str(crane_fmu), stop_time=duration, step_size=STEP, output_interval=STEP,
+                          input=_signals(times, commands, wind), output=list(OUTPUTS))
+    assert result.size == n + 1
+    position = orientation = tension = joints = 0.0
+    for row in result[1:]:
+        t_ns = round(row['time'] * 1e9)
+        pose = recorded['/load/pose'][t_ns].pose
+        p, q = pose.position, pose.orientation
+        position = max(position, math.dist((p.x, p.y, p.z), [row[f'load.position.{a}'] for a in 'xyz']))
+        orientation = max(orientation, max(abs(a - row[f'load.orientation.{k}'])
+                                           for a, k in zip((q.w, q.x, q.y, q.z), 'wxyz')))
+        f = recorded['/rope/tension'][t_ns].wrench.force
+        tension = max(tension, abs(math.hypot(f.x, f.y, f.z) - row['rope.tension']))
+        js = recorded['/joint_states'][t_ns]
+        joints = max(joints, max(abs(js.position[js.name.index(j)] - row[f'joint_states.{j}']) for j in JOINT_NAMES))
+    assert position <= 1e-9 and orientation <= 1e-12 and joints <= 1e-12
+    assert tension <= 1e-6  # of about 12 kN
+    # Not a trivial agreement: the load travelled and the tension varied.
+    assert math.dist([result[0][f'load.position.{a}'] for a in 'xyz'],
+                     [result[-1][f'load.position.{a}'] for a in 'xyz']) > 5.0
+    assert np.ptp(result['rope.tension']) > 100.0
+
+
+def test_fmu_parameters_override_the_baked_ones(crane_fmu: Path) -> None:
+    """A start value for an FMU parameter replaces the baked one: a lighter load on a longer rope hangs at m g."""
+    result = simulate_fmu(str(crane_fmu), stop_time=1.0, step_size=0.1, output=list(OUTPUTS),
+                          start_values={'load.mass': 1000.0, 'rope.length': 5.0})
+    assert result['joint_states.winch'][-1] == 5.0
+    np.testing.assert_allclose(result['rope.tension'], 1000.0 * 9.81, rtol=1e-9)
+
+
+def test_a_step_of_no_whole_ticks_is_refused(crane_fmu: Path) -> None:
+    """A communication step that is not a whole number of 10 ms ticks is refused with an error naming it."""
+    messages = []
+
+    def log(env: object, name: bytes, status: int, category: bytes, message: bytes) -> None:
+        messages.append((status, message.decode()))
+
+    result = simulate_fmu(str(crane_fmu), stop_time=0.1, output_interval=0.015, output=list(OUTPUTS),
+                          logger=log, debug_logging=True)
+    assert result['time'][-1] == 0.0  # no step was taken
+    assert (3, 'step from 0.0 s by 0.015 s is not whole ticks of 0.01 s from the sim time 0.0 s') in messages
+
+
+@pytest.mark.parametrize(('args', 'message'), [
+    (['out.txt'], 'must end in .fmu'),
+    (['x.fmu', '-p', 'load.mass:=-1.0'], 'load.mass'),
+])
+def test_fmu_command_refuses_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str],
+                                       message: str) -> None:
+    """A bad output name or parameter ends with one line naming it and exit 2."""
+    args = [str(tmp_path / args[0]), *args[1:]]
+    assert main(['fmu', *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
