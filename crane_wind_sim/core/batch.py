@@ -66,6 +66,13 @@ def observe_into(y: np.ndarray, q: np.ndarray, qd: np.ndarray, args: np.ndarray,
 
 
 @jit
+def observe_batch(ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, args: np.ndarray, out: np.ndarray) -> None:
+    """Write observe_into() of every simulation of a batch into the rows of out."""
+    for i in range(ys.shape[0]):
+        observe_into(ys[i], qs[i], qds[i], args[i], out[i])
+
+
+@jit
 def batch_tick(
     ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, modes: np.ndarray, values: np.ndarray,
     limits: np.ndarray, args: np.ndarray, dt: float, hs: np.ndarray, rtol: float, atol: float,
@@ -178,8 +185,14 @@ class Batch:
         batch_tick(self.y, self.q, self.qd, self.modes, self.values, self._limits, self.args,
                    integ.dt_ns * 1e-9, self.h, integ.rtol, integ.atol, integ.max_steps_per_tick,
                    active, self._status, self._where)
+        # The divergence guard of Simulation.advance, for all at once; check_state words a failure.
+        y = self.y
+        jx, jy, jz = self._model.inertia
+        energy = 0.5 * (self.params.load.mass * np.sum(y[:, 3:6] ** 2, axis=1)
+                        + jx * y[:, 10] ** 2 + jy * y[:, 11] ** 2 + jz * y[:, 12] ** 2)
+        bad = active & ((self._status != 0) | ~np.isfinite(energy) | (energy > self._energy_bound))
         try:
-            for i in np.flatnonzero(active).tolist():
+            for i in np.flatnonzero(bad).tolist():
                 t_s = self.time_ns[i] * 1e-9
                 if self._status[i]:
                     where = self._where[i]
@@ -195,6 +208,5 @@ class Batch:
     def observe(self) -> np.ndarray:
         """Return the observations (n, OBSERVATION_SIZE) of observe_into()."""
         out = np.empty((self.n, OBSERVATION_SIZE))
-        for i in range(self.n):
-            observe_into(self.y[i], self.q[i], self.qd[i], self.args[i], out[i])
+        observe_batch(self.y, self.q, self.qd, self.args, out)
         return out
