@@ -7,10 +7,9 @@ Importing crane_wind_sim registers `crane_wind_sim/CraneWind-v0` (see register()
 
 from __future__ import annotations
 
+from .. import ENV_ID
 from .crane_wind import CraneWindEnv
 from .rewards import OBSERVATION_NAMES, SlewToTarget
 from .vector import CraneWindVectorEnv
-
-ENV_ID = 'crane_wind_sim/CraneWind-v0'
 
 __all__ = ['ENV_ID', 'OBSERVATION_NAMES', 'CraneWindEnv', 'CraneWindVectorEnv', 'SlewToTarget']

@@ -126,3 +126,16 @@ def test_bad_settings_are_refused(kwargs: dict, match: str) -> None:
     """A bad joint, step, episode, wind spec or parameter is a ParameterError naming it."""
     with pytest.raises(ParameterError, match=match):
         CraneWindEnv(**kwargs)
+
+
+def test_recorded_wind_reaches_the_load(tmp_path: Path) -> None:
+    """A recorded series (file: spec) is the wind at the load, held from each message's tick (20 Hz, linear between samples)."""
+    record = tmp_path / 'wind.csv'
+    record.write_text('time,speed\n0.0,2.0\n1.0,6.0\n', encoding='utf-8')
+    env = CraneWindEnv(param_files=[CRANE], wind=f'file:path={record},towards=1.5707963267948966', episode_s=2.0)
+    obs, _ = env.reset(seed=0)
+    assert obs[12:15] == pytest.approx((0.0, 2.0, 0.0), abs=1e-12)
+    for _ in range(10):  # 0.5 s
+        obs, *_ = env.step(np.array([0.0]))
+    # The message at 0.5 s (4.0 m/s, towards +y) is in force over the next tick.
+    assert obs[12:15] == pytest.approx((0.0, 4.0, 0.0), abs=1e-9)
