@@ -20,22 +20,26 @@ PARAMETER_FILE = 'crane_wind_sim_parameters.yaml'
 MODEL_NAME = 'CraneWindSim'
 """The FMU's model name and model identifier (binaries/<platform>/CraneWindSim.so)."""
 
-INSTANCES_PER_PROCESS = 100_000
-"""How many times the FMU can be instantiated in one process (see _SCRIPT)."""
-
-# pythonfmu 0.7.0's FMI wrapper (PySlaveInstance.cpp, findClass) drops one reference to the
-# model module's namespace that it does not own at every instantiation; at the second instance in
-# a process the namespace is gone ("module has no attribute ...", PythonFMU issue #228). The
-# script holds that many references to it, so that the wrapper's releases never free it.
+# pythonfmu 0.7.0's FMI wrapper (PySlaveInstance.cpp, findClass) releases one reference to the
+# model module's namespace that it does not own, at every instantiation: at the second instance
+# in a process the namespace is gone ("module has no attribute ...", PythonFMU issue #228), and a
+# host that finalises Python frees it twice. The model takes that reference back as it is made
+# (its methods' globals keep the namespace alive in between).
 _SCRIPT = f'''"""The crane_wind_sim FMU's model: crane_wind_sim.fmu.slave.CraneWindSimSlave."""
 
-from crane_wind_sim.fmu.slave import CraneWindSimSlave
+import ctypes
 
-_NAMESPACE_REFERENCES = [globals()] * {INSTANCES_PER_PROCESS}
+from crane_wind_sim.fmu.slave import CraneWindSimSlave
 
 
 class {MODEL_NAME}(CraneWindSimSlave):
     """The simulator with the parameters baked into this FMU's resources."""
+
+    def __init__(self, **kwargs):
+        """Take back the reference to this namespace that pythonfmu's wrapper released (see build.py)."""
+        if kwargs.get("instance_name") != "dummyInstance":  # not the builder's own instance
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
+        super().__init__(**kwargs)
 '''
 
 

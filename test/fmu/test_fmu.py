@@ -135,3 +135,50 @@ def test_fmu_command_refuses_bad_input(tmp_path: Path, capsys: pytest.CaptureFix
     assert main(['fmu', *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_fmu_instantiates_again_and_again(crane_fmu: Path) -> None:
+    """Many instances in one process (pythonfmu 0.7.0's wrapper lost the model after the first, issue #228)."""
+    for k in range(4):
+        result = simulate_fmu(str(crane_fmu), stop_time=0.1, step_size=0.1, output=['rope.tension'],
+                              start_values={'load.mass': 1000.0 + k})
+        assert result['rope.tension'][-1] == pytest.approx((1000.0 + k) * 9.81, rel=1e-9)
+
+
+def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
+    """A co-simulation host written in C (no Python of its own) runs the FMU to the same outputs as fmpy, to 1e-12."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    import sysconfig
+    import zipfile
+
+    import fmpy
+
+    gcc = shutil.which('gcc')
+    libpython = Path(sysconfig.get_config_var('LIBDIR') or '') / (sysconfig.get_config_var('INSTSONAME') or '')
+    if gcc is None or not libpython.is_file():
+        pytest.skip('needs gcc and a shared libpython')
+    host = tmp_path / 'host'
+    headers = Path(fmpy.__file__).parent / 'c-code'
+    subprocess.run([gcc, '-O1', '-I', str(headers), '-o', str(host), str(Path(__file__).with_name('host.c')), '-ldl'],
+                   check=True)
+    unzipped = tmp_path / 'fmu'
+    with zipfile.ZipFile(crane_fmu) as z:
+        z.extractall(unzipped)
+    md = read_model_description(str(crane_fmu))
+    refs = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = ['load.position.x', 'load.position.y', 'load.position.z', 'rope.tension', 'joint_states.slew']
+    inputs = (0.2, 0.0, 0.0, 0.0, 6.0, 2.0, 0.0)
+    args = [str(host), str(unzipped / 'binaries' / 'linux64' / 'CraneWindSim.so'), (unzipped / 'resources').as_uri(),
+            md.guid, '40', '0.05', *(str(refs[n]) for n in INPUTS), str(len(outputs)),
+            *(str(refs[n]) for n in outputs), *(repr(v) for v in inputs)]
+    env = dict(os.environ, LD_PRELOAD=str(libpython), PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    got = [float(line) for line in done.stdout.split()]
+    sig = _signals(np.array([0.0, 2.0]), np.array([inputs[:4]] * 2), np.array([inputs[4:]] * 2))
+    ref = simulate_fmu(str(crane_fmu), stop_time=2.0, step_size=STEP, output_interval=STEP, input=sig, output=outputs)
+    np.testing.assert_allclose(got, [ref[-1][n] for n in outputs], rtol=1e-12, atol=1e-12)
+    assert ref[-1]['joint_states.slew'] - ref[0]['joint_states.slew'] > 0.3  # it slewed
