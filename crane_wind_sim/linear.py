@@ -33,10 +33,10 @@ from scipy.optimize import root
 
 from .core.crane import boom_tip
 from .core.errors import ParameterError
-from .core.load import N_CONSTS, LoadModel
+from .core.load import LoadModel
 from .core.params import JOINT_NAMES, SimParams
 from .core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
-from .core.simulation import A_CRANE, A_Q, A_QD, A_QDD, A_TIP, A_WIND, N_ARGS, joint_index, piece_rhs
+from .core.simulation import A_Q, A_QD, A_QDD, A_WIND, joint_index, piece_args, piece_rhs
 from .core.swing import rope_angles, rope_direction
 
 Vec3 = tuple[float, float, float]
@@ -124,11 +124,7 @@ class _Coordinates:
             crane.initial_slew, crane.initial_telescope, crane.initial_luff, params.rope.length), dtype=float)
         model = LoadModel(params)
         self.hook = np.array(model.hook)
-        self.args = np.zeros(N_ARGS)
-        self.args[:N_CONSTS] = model.consts
-        self.args[A_CRANE] = crane.pivot_radius
-        self.args[A_CRANE + 1] = crane.pivot_height
-        self.args[A_TIP] = float(params.aero.profile == 'power_law' and params.aero.anemometer_mount == 'boom_tip')
+        self.args = piece_args(params, model.consts)
         self.wind0 = np.array(op.wind, dtype=float)
         # The reference orientation: the initial yaw (Phi) of the parameters, level.
         self.q_eq: tuple[float, float, float, float] = axis_angle_quat(2, params.initial.bryant_angles[2])

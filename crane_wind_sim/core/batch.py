@@ -20,10 +20,20 @@ from .crane import boom_tip
 from .divergence import check_state
 from .errors import InputError
 from .jit import jit
-from .load import C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, C_EXPONENT, N_CONSTS, STATE_SIZE
+from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
 from .rotation import quat_to_matrix
-from .simulation import A_CRANE, A_TIP, A_WIND, N_ARGS, Simulation, compiled_tick, joint_index, tip_reading_scale
+from .simulation import (
+    ABSURD_WIND,
+    A_CRANE,
+    A_TIP,
+    A_WIND,
+    Simulation,
+    compiled_tick,
+    joint_index,
+    piece_args,
+    tip_reading_scale,
+)
 from .stepper import check
 from .swing import rope_angles
 
@@ -121,18 +131,14 @@ class Batch:
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits])
         self._vmax = self._limits[list(self.joints), 2] if self.joints else np.zeros(0)
         self._model = self._template.model
-        self._energy_bound = self._template._energy_bound  # noqa: SLF001 - the same bound as a Simulation's
+        self._energy_bound = self._template.energy_bound
         self.n = n
         self.y = np.zeros((n, STATE_SIZE))
         self.q = np.zeros((n, 4))
         self.qd = np.zeros((n, 4))
         self.h = np.zeros(n)
         self.time_ns = np.zeros(n, dtype=np.int64)
-        self.args = np.zeros((n, N_ARGS))
-        self.args[:, :N_CONSTS] = self._model.consts
-        self.args[:, A_CRANE] = params.crane.pivot_radius
-        self.args[:, A_CRANE + 1] = params.crane.pivot_height
-        self.args[:, A_TIP] = float(self._template._tip_anemometer)  # noqa: SLF001
+        self.args = np.tile(piece_args(params, self._model.consts), (n, 1))
         self.modes = np.full((n, 4), HOLD, dtype=np.int64)
         self.values = np.zeros((n, 4))
         self._status = np.zeros(n, dtype=np.int64)
@@ -170,8 +176,6 @@ class Batch:
         if not (np.all(np.isfinite(commands)) and np.all(np.isfinite(wind))):
             msg = 'batch inputs are not finite'
             raise InputError(msg)
-        from .simulation import ABSURD_WIND
-
         speed = np.sqrt(np.sum(wind * wind, axis=1))
         if np.any(speed > ABSURD_WIND):
             msg = f'wind speed {speed.max():.6g} m/s is absurd (limit {ABSURD_WIND:g} m/s)'

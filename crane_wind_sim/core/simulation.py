@@ -268,6 +268,16 @@ def _tip_anemometer(params: SimParams) -> bool:
     return params.aero.profile == 'power_law' and params.aero.anemometer_mount == 'boom_tip'
 
 
+def piece_args(params: SimParams, consts: np.ndarray) -> np.ndarray:
+    """Return a piece's argument array (layout A_*) with the constants, the crane and the tip flag; calm, joints zero."""
+    args = np.zeros(N_ARGS)
+    args[:N_CONSTS] = consts
+    args[A_CRANE] = params.crane.pivot_radius
+    args[A_CRANE + 1] = params.crane.pivot_height
+    args[A_TIP] = float(_tip_anemometer(params))
+    return args
+
+
 def _check_finite(what: str, values: tuple[float, ...]) -> None:
     for v in values:
         if not math.isfinite(v):
@@ -314,6 +324,11 @@ class Simulation:
     def joints(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Return the joint positions and velocities now, JOINT_NAMES order (rad, m, rad/s, m/s)."""
         return tuple(self._q), tuple(self._qd)
+
+    @property
+    def energy_bound(self) -> float:
+        """Return the divergence guard's kinetic-energy bound of the parameters, J (divergence.py)."""
+        return self._energy_bound
 
     @property
     def last_tick(self) -> TickStats:
@@ -513,12 +528,8 @@ class Simulation:
         dt_ns = p.integrator.dt_ns
         status = self.input_status()
         wind = self._wind_in_force(status)
-        args = np.empty(N_ARGS)
-        args[:N_CONSTS] = self._model.consts
-        args[A_CRANE] = p.crane.pivot_radius
-        args[A_CRANE + 1] = p.crane.pivot_height
+        args = piece_args(p, self._model.consts)
         args[A_WIND:A_WIND + 3] = wind
-        args[A_TIP] = float(self._tip_anemometer)
         if self._integrate is integrate:
             y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
         else:

@@ -22,8 +22,7 @@ import numpy as np
 from .. import config
 from ..core import JOINT_NAMES, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
-from ..core.load import N_CONSTS
-from ..core.simulation import A_CRANE, A_TIP, A_WIND, N_ARGS, joint_index
+from ..core.simulation import A_WIND, joint_index, piece_args
 from ..core.wind import Kaimal
 from ..wind_spec import WindSpec, held_wind, parse_wind_spec
 from .rewards import SlewToTarget
@@ -64,17 +63,6 @@ def reseeded(spec: WindSpec | None, rng: np.random.Generator) -> WindSpec | None
         return spec
     seed = int(rng.integers(0, 2**31 - 1))
     return spec._replace(source=dataclasses.replace(spec.source, seed=seed))
-
-
-def piece_args(sim: Simulation) -> np.ndarray:
-    """Return the argument array observe_into() takes for sim (constants, crane, tip flag; calm)."""
-    p = sim.params
-    args = np.zeros(N_ARGS)
-    args[:N_CONSTS] = sim.model.consts
-    args[A_CRANE] = p.crane.pivot_radius
-    args[A_CRANE + 1] = p.crane.pivot_height
-    args[A_TIP] = float(p.aero.profile == 'power_law' and p.aero.anemometer_mount == 'boom_tip')
-    return args
 
 
 class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -154,7 +142,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.step_s = self.ticks_per_step * self.dt_ns * 1e-9
         self._steps = math.ceil(round(self.episode_s * 1e9) / (self.dt_ns * self.ticks_per_step) - 1e-9)
         self.simulation = Simulation(p)
-        self._args = piece_args(self.simulation)
+        self._args = piece_args(p, self.simulation.model.consts)
         self._winds = np.zeros((0, 3))
         self._step = 0
 
