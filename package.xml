@@ -22,7 +22,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-  <!-- rosbags (bag I/O) and gymnasium (envs/) have no rosdep key: they are installed from pip, see requirements.txt. -->
+  <!-- rosbags (bag I/O), gymnasium (envs/) and pythonfmu (fmu/) have no rosdep key: they are installed from pip, see requirements.txt. -->
 
   <test_depend>python3-pytest</test_depend>
 

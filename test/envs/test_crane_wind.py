@@ -36,6 +36,17 @@ def test_registered_and_passes_the_env_checker() -> None:
     assert env.action_space.high.tolist() == [0.3]  # the slew's speed limit in the default parameters
 
 
+def test_make_imports_the_package_itself() -> None:
+    """gymnasium.make('crane_wind_sim:crane_wind_sim/CraneWind-v0') works in a process that has not imported it."""
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium as gym; assert 'crane_wind_sim' not in sys.modules; "
+            "env = gym.make('crane_wind_sim:crane_wind_sim/CraneWind-v0'); print(type(env.unwrapped).__name__)")
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == 'CraneWindEnv'
+
+
 def test_reset_with_a_seed_repeats_the_episode() -> None:
     """reset(seed=s) gives the same turbulence and trajectory again; another seed another turbulence."""
     env = CraneWindEnv(param_files=[CRANE], wind='kaimal:mean=12,seed=3')
