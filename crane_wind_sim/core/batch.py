@@ -18,7 +18,7 @@ from .actuator import HOLD, VELOCITY
 from .aero import profile_factor
 from .crane import boom_tip
 from .divergence import check_state
-from .errors import InputError
+from .errors import DivergenceError, InputError
 from .jit import jit
 from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
@@ -82,34 +82,51 @@ def observe_batch(ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, args: np.ndar
         observe_into(ys[i], qs[i], qds[i], args[i], out[i])
 
 
-@jit
-def batch_tick(
-    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, modes: np.ndarray, values: np.ndarray,
-    limits: np.ndarray, args: np.ndarray, dt: float, hs: np.ndarray, rtol: float, atol: float,
-    max_steps: int, active: np.ndarray, status: np.ndarray, where: np.ndarray,
-) -> None:
-    """Advance every simulation of a batch by one tick, in place (see compiled_tick for the arguments).
+DIVERGED = -1
+"""Status of a simulation whose state left the finite or passed the energy bound (divergence.py)."""
 
-    status[i] is the stepper's code of simulation i (0: ok, its state advanced; else left as it
-    was, and where[i] holds the failure's time into the tick, step and error ratio). Simulations
-    whose active[i] is false are left alone (status 0).
+
+@jit
+def batch_ticks(
+    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, modes: np.ndarray, values: np.ndarray,
+    limits: np.ndarray, args: np.ndarray, winds: np.ndarray, dt: float, hs: np.ndarray, rtol: float,
+    atol: float, max_steps: int, energy: np.ndarray, active: np.ndarray, status: np.ndarray, where: np.ndarray,
+) -> None:
+    """Advance every active simulation of a batch by winds.shape[1] ticks, in place, in one call.
+
+    Each tick k sets simulation i's wind to winds[i, k] (in args[i]) and runs compiled_tick (see
+    it for the other arguments), then the divergence guard of Simulation.advance: a non-finite
+    state or a kinetic energy above energy = (mass, Jx, Jy, Jz, bound). status[i] is 0 when all
+    went well; else the stepper's code or DIVERGED, where[i] = (tick, time into it, step, error
+    ratio), and ys[i] the state that failed the guard (DIVERGED) or the last good one.
     """
+    mass, jx, jy, jz, bound = energy[0], energy[1], energy[2], energy[3], energy[4]
     for i in range(ys.shape[0]):
         status[i] = 0
         if not active[i]:
             continue
-        y, x, v, _, h, _, _, _, _, code, t_at, h_at, err = compiled_tick(
-            ys[i], qs[i], qds[i], modes[i], values[i], limits, args[i], dt, hs[i], rtol, atol, max_steps)
-        status[i] = code
-        if code != 0:
-            where[i, 0] = t_at
-            where[i, 1] = h_at
-            where[i, 2] = err
-            continue
-        ys[i] = y
-        qs[i] = x
-        qds[i] = v
-        hs[i] = h
+        for k in range(winds.shape[1]):
+            for c in range(3):
+                args[i, A_WIND + c] = winds[i, k, c]
+            y, x, v, _, h, _, _, _, _, code, t_at, h_at, err = compiled_tick(
+                ys[i], qs[i], qds[i], modes[i], values[i], limits, args[i], dt, hs[i], rtol, atol, max_steps)
+            if code != 0:
+                status[i] = code
+                where[i, 0] = k
+                where[i, 1] = t_at
+                where[i, 2] = h_at
+                where[i, 3] = err
+                break
+            ys[i] = y
+            e = 0.5 * (mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+                       + jx * y[10] * y[10] + jy * y[11] * y[11] + jz * y[12] * y[12])
+            if not (np.all(np.isfinite(y)) and e <= bound):
+                status[i] = DIVERGED
+                where[i, 0] = k
+                break
+            qs[i] = x
+            qds[i] = v
+            hs[i] = h
 
 
 class Batch:
@@ -142,7 +159,8 @@ class Batch:
         self.modes = np.full((n, 4), HOLD, dtype=np.int64)
         self.values = np.zeros((n, 4))
         self._status = np.zeros(n, dtype=np.int64)
-        self._where = np.zeros((n, 3))
+        self._where = np.zeros((n, 4))
+        self._energy = np.array((params.load.mass, *self._model.inertia, self._energy_bound))
         self.reset(np.ones(n, dtype=bool))
 
     def reset(self, mask: np.ndarray) -> None:
@@ -162,52 +180,58 @@ class Batch:
     def advance(self, commands: np.ndarray, wind: np.ndarray, *, only: np.ndarray | None = None) -> None:
         """Advance every simulation one tick with these velocity commands (n, joints) and winds (n, 3).
 
-        Commands are clamped to the speed limits, as Simulation.command_velocity does. With only
-        (n booleans), the simulations where it is false neither take the inputs nor advance.
+        As advance_ticks() with one tick.
+        """
+        self.advance_ticks(commands, np.asarray(wind, dtype=float).reshape(self.n, 1, 3), only=only)
+
+    def advance_ticks(self, commands: np.ndarray, winds: np.ndarray, *, only: np.ndarray | None = None) -> None:
+        """Advance every simulation winds.shape[1] ticks, holding the velocity commands (n, joints), with winds (n, ticks, 3).
+
+        One compiled call (batch_ticks) for all. Commands are clamped to the speed limits, as
+        Simulation.command_velocity does. With only (n booleans), the simulations where it is
+        false neither take the inputs nor advance.
 
         Raises:
             InputError: Non-finite inputs or an absurd wind.
             IntegrationError: The integrator failed in a simulation (DivergenceError: it diverged);
-                the message names which; none of the batch advanced.
+                the message names which and when; none of the batch advanced.
         """
         active = np.ones(self.n, dtype=bool) if only is None else np.asarray(only, dtype=bool).reshape(self.n)
-        commands = np.asarray(commands, dtype=float).reshape(self.n, len(self.joints))[active]
-        wind = np.asarray(wind, dtype=float).reshape(self.n, 3)[active]
-        if not (np.all(np.isfinite(commands)) and np.all(np.isfinite(wind))):
+        commands = np.asarray(commands, dtype=float).reshape(self.n, len(self.joints))
+        winds = np.ascontiguousarray(winds, dtype=float).reshape(self.n, -1, 3)
+        if not (np.all(np.isfinite(commands[active])) and np.all(np.isfinite(winds[active]))):
             msg = 'batch inputs are not finite'
             raise InputError(msg)
-        speed = np.sqrt(np.sum(wind * wind, axis=1))
-        if np.any(speed > ABSURD_WIND):
-            msg = f'wind speed {speed.max():.6g} m/s is absurd (limit {ABSURD_WIND:g} m/s)'
+        speed = np.sqrt(np.max(np.sum(winds[active] ** 2, axis=2), initial=0.0))
+        if speed > ABSURD_WIND:
+            msg = f'wind speed {speed:.6g} m/s is absurd (limit {ABSURD_WIND:g} m/s)'
             raise InputError(msg)
         for k, j in enumerate(self.joints):
-            self.values[active, j] = np.minimum(self._vmax[k], np.maximum(-self._vmax[k], commands[:, k]))
+            self.values[active, j] = np.minimum(self._vmax[k], np.maximum(-self._vmax[k], commands[active, k]))
             self.modes[active, j] = VELOCITY
-        self.args[active, A_WIND:A_WIND + 3] = wind
         integ = self.params.integrator
-        before = (self.y.copy(), self.q.copy(), self.qd.copy(), self.h.copy())
-        batch_tick(self.y, self.q, self.qd, self.modes, self.values, self._limits, self.args,
-                   integ.dt_ns * 1e-9, self.h, integ.rtol, integ.atol, integ.max_steps_per_tick,
-                   active, self._status, self._where)
-        # The divergence guard of Simulation.advance, for all at once; check_state words a failure.
-        y = self.y
-        jx, jy, jz = self._model.inertia
-        energy = 0.5 * (self.params.load.mass * np.sum(y[:, 3:6] ** 2, axis=1)
-                        + jx * y[:, 10] ** 2 + jy * y[:, 11] ** 2 + jz * y[:, 12] ** 2)
-        bad = active & ((self._status != 0) | ~np.isfinite(energy) | (energy > self._energy_bound))
-        try:
-            for i in np.flatnonzero(bad).tolist():
-                t_s = self.time_ns[i] * 1e-9
-                if self._status[i]:
-                    where = self._where[i]
-                    check(int(self._status[i]), t_s + where[0], where[1], where[2], integ.max_steps_per_tick)
-                check_state(self.y[i], self.params.load.mass, self._model.inertia, self._energy_bound,
-                            t_s + integ.dt_ns * 1e-9)
-        except Exception as exc:
-            self.y, self.q, self.qd, self.h = before
-            msg = f'simulation {i} of the batch: {exc}'
-            raise type(exc)(msg) from None
-        self.time_ns[active] += integ.dt_ns
+        dt_ns = integ.dt_ns
+        before = (self.y.copy(), self.q.copy(), self.qd.copy(), self.h.copy(), self.args.copy())
+        batch_ticks(self.y, self.q, self.qd, self.modes, self.values, self._limits, self.args, winds,
+                    dt_ns * 1e-9, self.h, integ.rtol, integ.atol, integ.max_steps_per_tick, self._energy,
+                    active, self._status, self._where)
+        failed = np.flatnonzero(self._status != 0).tolist()
+        if failed:
+            i = failed[0]
+            tick, t_at, h_at, err = self._where[i].tolist()
+            t_s = (self.time_ns[i] + round(tick) * dt_ns) * 1e-9
+            try:
+                if self._status[i] == DIVERGED:
+                    check_state(self.y[i], self.params.load.mass, self._model.inertia, float(self._energy[4]),
+                                t_s + dt_ns * 1e-9)
+                    msg = f'energy blow-up at t = {t_s + dt_ns * 1e-9:.9g} s'  # at the bound to the last bit
+                    raise DivergenceError(msg)
+                check(int(self._status[i]), t_s + t_at, h_at, err, integ.max_steps_per_tick)
+            except Exception as exc:
+                self.y, self.q, self.qd, self.h, self.args = before
+                msg = f'simulation {i} of the batch: {exc}'
+                raise type(exc)(msg) from None
+        self.time_ns[active] += winds.shape[1] * dt_ns
 
     def observe(self) -> np.ndarray:
         """Return the observations (n, OBSERVATION_SIZE) of observe_into()."""

@@ -100,9 +100,8 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         running = ~restart
         last = self._winds.shape[1] - 1
         rows = np.arange(self.num_envs)
-        for k in range(env.ticks_per_step):
-            tick = np.minimum(self._steps * env.ticks_per_step + k, last)
-            self.batch.advance(acts, self._winds[rows, tick], only=running)
+        ticks = np.minimum(self._steps[:, None] * env.ticks_per_step + np.arange(env.ticks_per_step), last)
+        self.batch.advance_ticks(acts, self._winds[rows[:, None], ticks], only=running)
         self._steps[running] += 1
         tick = np.minimum(self._steps * env.ticks_per_step, last)
         self.batch.args[:, A_WIND:A_WIND + 3] = self._winds[rows, tick]

@@ -87,3 +87,21 @@ def test_inactive_sims_stand_still_and_bad_inputs_are_refused() -> None:
     np.testing.assert_array_equal(batch.y, before)
     with pytest.raises(InputError, match='at least one'):
         Batch(p, 0)
+
+
+def test_a_failing_sim_is_named_and_the_batch_kept() -> None:
+    """An integrator failure or a divergence in one sim raises naming it, and no sim of the batch advances."""
+    from crane_wind_sim.core import DivergenceError, IntegrationError
+
+    batch = Batch(_params('integrator.max_steps_per_tick:=1'), 2)
+    before = batch.y.copy()
+    with pytest.raises(IntegrationError, match=r'simulation 0 of the batch: step budget of 1 exhausted'):
+        batch.advance_ticks(np.full((2, 4), 0.2), np.zeros((2, 3, 3)))
+    np.testing.assert_array_equal(batch.y, before)
+    assert batch.time_ns.tolist() == [0, 0]
+
+    batch = Batch(_params(), 2)
+    batch._energy[4] = -1.0  # noqa: SLF001 - a bound every state passes
+    with pytest.raises(DivergenceError, match=r'simulation 0 of the batch: energy blow-up at t = 0.01 s'):
+        batch.advance_ticks(np.full((2, 4), 0.2), np.zeros((2, 3, 3)))
+    assert batch.time_ns.tolist() == [0, 0] and batch.qd.tolist() == [[0.0] * 4] * 2
