@@ -38,6 +38,10 @@ def resolve_params(
     Raises:
         ParameterError: Both params and files or overrides, or a bad file or value.
     """
+    if isinstance(param_files, (str, Path)):
+        param_files = [param_files]
+    if isinstance(overrides, str):
+        overrides = [overrides]
     if params is not None:
         if param_files or overrides:
             msg = 'give params or param_files/overrides, not both'

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ..core.errors import ParameterError
 from ..core.params import JOINT_NAMES
 
 OBSERVATION_NAMES: tuple[str, ...] = (
@@ -58,7 +59,7 @@ class SlewToTarget:
             value = getattr(self, name)
             if not math.isfinite(value) or (name != 'target' and value < 0.0):
                 msg = f'SlewToTarget.{name} must be finite{"" if name == "target" else " and >= 0"}, got {value!r}'
-                raise ValueError(msg)
+                raise ParameterError(msg)
 
     def __call__(self, observation: npt.ArrayLike, action: npt.ArrayLike, dt: float) -> npt.NDArray[np.float64] | float:
         """Return the reward of a step (a float for one row, an array for rows)."""

@@ -117,6 +117,14 @@ def test_default_reward_is_the_documented_cost() -> None:
     np.testing.assert_allclose(batch, [expected, expected], rtol=1e-12)
 
 
+def test_a_single_parameter_file_and_a_bad_weight() -> None:
+    """param_files may be one path; a negative reward weight is refused naming it."""
+    env = CraneWindEnv(param_files=str(SCENARIOS['paper-wind-tunnel'].param_path()), overrides='rope.length:=0.28')
+    assert env.params.load.mass == 0.133
+    with pytest.raises(ParameterError, match='swing_weight'):
+        SlewToTarget(target=0.0, swing_weight=-1.0)
+
+
 def test_a_swapped_reward_is_used() -> None:
     """A reward callable given to the env is what step returns."""
     env = CraneWindEnv(param_files=[CRANE], reward=lambda obs, act, dt: obs[8] * dt)
