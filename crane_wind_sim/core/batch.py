@@ -1,8 +1,8 @@
-"""Many simulations of one crane advanced together: one compiled call per tick for all of them.
+"""Many simulations of one crane advanced together: one compiled call for all of them over some ticks.
 
 A batch holds, per simulation, the load's state, the joints and the integrator's next step, and
-takes per tick and simulation the velocity commands of some joints and the wind at the
-anemometer. It is Simulation.advance() for inputs given at every tick (so none goes stale): the
+takes per call and simulation the velocity commands of some joints (held) and per tick the wind
+at the anemometer. It is Simulation.advance() for inputs given at every tick (so none goes stale): the
 same compiled tick (simulation.compiled_tick), so simulation i of a batch and a Simulation fed
 the same inputs agree to the last bit. Joints not commanded hold, as a Simulation's do before
 their first command.

@@ -150,6 +150,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self._winds = np.zeros((0, 3))
         self._step = 0
 
+    @property
+    def steps_per_episode(self) -> int:
+        """Return the steps to truncation."""
+        return self._steps
+
     def wind_schedule(self, spec: WindSpec | None) -> np.ndarray:
         """Return the wind in force at every tick of an episode (ticks, 3), world, at the anemometer."""
         ticks = np.arange(self._steps * self.ticks_per_step + 1, dtype=np.int64) * self.dt_ns

@@ -110,7 +110,7 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         obs = self.batch.observe()
         rewards = np.asarray(env.reward(obs, acts, env.step_s), dtype=np.float64).reshape(self.num_envs)
         rewards[restart] = 0.0
-        truncated = running & (self._steps >= env._steps)  # noqa: SLF001
+        truncated = running & (self._steps >= env.steps_per_episode)
         terminated = np.zeros(self.num_envs, dtype=bool)
         self._autoreset = truncated | terminated
         return obs, rewards, terminated, truncated, {'time_s': self.batch.time_ns * 1e-9}
