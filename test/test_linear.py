@@ -52,6 +52,8 @@ def test_wind_tunnel_box_has_the_compound_pendulum_modes() -> None:
     assert np.max(np.abs(ev.real)) < 1e-8  # no damping without relative-velocity drag
     assert np.sum(np.abs(ev) < 1e-6) == 2  # yaw: no restoring torque on a single rope
     assert model.A.shape == (10, 10) and model.B.shape == (10, 3) and not model.D.any()
+    system = control.ss(*model)  # python-control takes the model as it is
+    np.testing.assert_allclose(sorted(np.abs(control.poles(system))), sorted(np.abs(ev)), rtol=1e-12, atol=1e-12)
 
 
 def test_point_mass_swings_at_the_simple_pendulum_period() -> None:
