@@ -158,8 +158,8 @@ def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
 
     gcc = shutil.which('gcc')
     libpython = Path(sysconfig.get_config_var('LIBDIR') or '') / (sysconfig.get_config_var('INSTSONAME') or '')
-    if gcc is None or not libpython.is_file():
-        pytest.skip('needs gcc and a shared libpython')
+    if gcc is None or '.so' not in libpython.name or not libpython.is_file():
+        pytest.skip(f'needs gcc and a shared libpython (gcc {gcc}, libpython {libpython})')
     host = tmp_path / 'host'
     headers = Path(fmpy.__file__).parent / 'c-code'
     subprocess.run([gcc, '-O1', '-I', str(headers), '-o', str(host), str(Path(__file__).with_name('host.c')), '-ldl'],
