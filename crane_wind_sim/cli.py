@@ -52,6 +52,9 @@ def _parser() -> argparse.ArgumentParser:
     _validate_parser(sub)
     _sweep_parser(sub)
     _view_parser(sub)
+    from .fmu.build import add_parser as _fmu_parser
+
+    _fmu_parser(sub)
     return parser
 
 
@@ -673,6 +676,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return sweep(args)
         elif args.command == 'view':
             view(args)
+        elif args.command == 'fmu':
+            from .fmu.build import FmuError, run as build_fmu
+
+            try:
+                build_fmu(args)
+            except FmuError as exc:
+                raise CliError(str(exc)) from None
     except (CliError, ParameterError, InputError, BagError, IntegrationError) as exc:
         print(f'{PROG}: error: {exc}', file=sys.stderr)
         return 2
