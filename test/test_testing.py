@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from crane_wind_sim import config, interface, offline
+from crane_wind_sim.bag import bag_info
 from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.core import Simulation
 from crane_wind_sim.resources import share_path
@@ -133,8 +134,9 @@ def test_a_recorded_lockstep_run_validates_exactly(crane_sim_factory, tmp_path: 
     report = validate(bag)
     text = format_report(report)
     assert report.passed, text
-    assert report.time_base == 'receive', text
-    assert report.inputs == 2 * 60, text
+    assert report.time_base == 'applied' and report.reproduced, text  # the node's ~/applied/* are recorded
+    inputs = {t.topic: t.count for t in bag_info(bag).topics if t.topic in ('/wind/speed', '/joint_commands')}
+    assert sum(inputs.values()) == 2 * 60, inputs
     assert all(q.max < 1e-9 for q in report.quantities), text
     assert report.wind_ticks is None or report.wind_ticks[0] == 0, text
 

@@ -343,7 +343,7 @@ def test_non_finite_state_halts_and_names_it(ros_domain_id: int, monkeypatch: py
         listen_outputs(h)
         step(h, 2)
 
-        def nan_tick() -> None:
+        def nan_tick(applied: object = None) -> None:
             msg = 'non-finite state at t = 0.0312 s (step 0.00113 s)'
             raise DivergenceError(msg)
 
