@@ -37,7 +37,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-            'crane_sim = crane_wind_sim.ros.node:main',
+            'crane_sim = crane_wind_sim.ros.executable:run_simulator',
             'crane-wind-sim = crane_wind_sim.cli:main',
             'wind_publisher = crane_wind_sim.ros.wind_publisher:main',
             'cycle_publisher = crane_wind_sim.ros.cycle_publisher:main',

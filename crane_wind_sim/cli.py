@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from . import __version__, config
-from .bag import BagError, BagWriter, read_messages
-from .core import InputError, IntegrationError, ParameterError, Simulation, Snapshot
+from .bag import BagWriter, read_messages
+from .core import Simulation, Snapshot
+from .core.checks import NumberError, number
+from .errors import CliError, CraneSimError, one_line
 from .interface import INPUTS, OUTPUTS, input_key, input_topics, output_messages, resolve
 from .offline import InputMessage, run
 from .scenarios import DEFAULT_SCENARIO, SCENARIOS
@@ -21,12 +24,41 @@ PROG = 'crane-wind-sim'
 PARAMS_KEY = 'crane_wind_sim.parameters'
 
 
-class CliError(Exception):
-    """A problem to report on one line, with a non-zero exit."""
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (and exit 2), as every other error of the command."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print the problem on one line, the option first when a check named it; exit 2."""
+        found = re.fullmatch(r'argument ([^:]+): (-.*)', message, flags=re.DOTALL)
+        text = found.group(2) if found else message
+        self.exit(2, f'{PROG}: error: {" ".join(text.split())} (see {self.prog} --help)\n')
+
+
+def _number(option: str, **bounds: Any) -> Callable[[str], float]:
+    """Return the argparse type of a numeric option: the text as a number that passes number()."""
+    integer = bool(bounds.get('integer'))
+
+    def parse(text: str) -> float:
+        try:
+            value: float = int(text) if integer else float(text)
+        except ValueError:
+            msg = f'{option} must be {"a whole number" if integer else "a number"}, got {text!r}'
+            raise argparse.ArgumentTypeError(msg) from None
+        try:
+            return number(option, value, **bounds)
+        except NumberError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    parse.__name__ = option
+    return parse
+
+
+DURATION_LIMIT_S = 1.0e7
+"""The longest run of simulate, s of sim time."""
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=PROG,
         description='A rotary crane and its load swinging under wind (ROS 2 Jazzy).',
     )
@@ -58,7 +90,8 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
                    help='parameter override, as ros2 run ... -p NAME:=VALUE; repeatable')
     p.add_argument('--inputs', action='append', type=Path, default=[], metavar='BAG',
                    help='bag of wind and joint-command messages on the input topics, repeatable')
-    p.add_argument('--duration', type=float, default=None, metavar='S', help='sim seconds')
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=DURATION_LIMIT_S, low_open=True, unit=' s'),
+                   default=None, metavar='S', help='sim seconds')
     p.add_argument('--out', type=Path, default=None, metavar='BAG', help='output bag (default: out/<scenario>)')
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     p.add_argument('--overwrite', action='store_true', help='replace an existing output bag')
@@ -133,9 +166,7 @@ def simulate(args: argparse.Namespace) -> Path:
     if duration is None:
         msg = 'give --duration (or --scenario)'
         raise CliError(msg)
-    if not duration > 0.0 or duration > 1.0e7:
-        msg = f'--duration must be in (0, 1e7] s, got {duration!r}'
-        raise CliError(msg)
+    duration = number('--duration', duration, low=0.0, high=DURATION_LIMIT_S, low_open=True, unit=' s')
     out = args.out or Path('out') / (scenario.name if scenario else 'simulation')
     inputs = _read_inputs(inputs_bags) if inputs_bags else []
     inputs = _with_wind(inputs, getattr(args, 'wind', None), duration, values['frame_id'])
@@ -242,15 +273,16 @@ def _demo_parser(sub: Any) -> None:
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     p.add_argument('--offline', action='store_true',
                    help='simulate the paper-crane-cycle scenario offline and plot it (no ROS graph)')
-    p.add_argument('--rate', type=float, default=1.0, metavar='X',
+    p.add_argument('--rate', type=_number('--rate', low=0.0, high=20.0, low_open=True), default=1.0, metavar='X',
                    help="the node's real-time factor and the player's rate (default: 1, real time)")
     p.add_argument('--wind-bag', type=Path, default=None, metavar='BAG',
                    help='wind bag to replay (default: the shipped anemometer_2012_06_07_crane_gusts)')
-    p.add_argument('--wind-offset', type=float, default=WIND_OFFSET_S, metavar='S',
+    p.add_argument('--wind-offset', type=_number('--wind-offset', low=0.0, high=DURATION_LIMIT_S, unit=' s'),
+                   default=WIND_OFFSET_S, metavar='S',
                    help=f'where the wind starts in the bag, s (default: {WIND_OFFSET_S:g}, gusts to 18 m/s)')
     p.add_argument('--anti-sway', action='store_true',
                    help='put the anti_sway controller between the cycle and the crane (shaped slew)')
-    p.add_argument('--domain-id', type=int, default=None, metavar='ID',
+    p.add_argument('--domain-id', type=_number('--domain-id', low=0, high=232, integer=True), default=None, metavar='ID',
                    help='ROS domain (default: ROS_DOMAIN_ID if set, else a free one, printed)')
 
 
@@ -265,7 +297,7 @@ def demo(args: argparse.Namespace) -> int:
 def _demo_live(args: argparse.Namespace) -> int:
     """Run the live demo; print the validation and where the outputs are; 0 if it validated, else 1."""
     from .demo import DemoOptions, run, summary
-    from .ros.launch import LaunchError
+    from .errors import LaunchError
 
     options = DemoOptions(
         out=args.out, storage=args.storage, rate=args.rate, wind_bag=args.wind_bag,
@@ -277,7 +309,7 @@ def _demo_live(args: argparse.Namespace) -> int:
 
     try:
         result = run(options, log=say)
-    except (LaunchError, AssertionError) as exc:
+    except LaunchError as exc:
         lines = str(exc).splitlines() or [type(exc).__name__]
         for line in lines[1:]:  # the tail of the failing process's log
             print(line, file=sys.stderr)
@@ -317,16 +349,19 @@ def _record_parser(sub: Any) -> None:
     p.add_argument('-o', '--output', '--out', type=Path, default=None, metavar='BAG', dest='output',
                    help='bag directory (default: rosbag2_YYYY_MM_DD-HH_MM_SS)')
     p.add_argument('-s', '--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    p.add_argument('--flush-interval', type=float, default=1.0, metavar='S',
+    p.add_argument('--flush-interval', type=_number('--flush-interval', low=0.0, high=1.0e6, low_open=True, unit=' s'),
+                   default=1.0, metavar='S',
                    help='longest time between flushes: the most a killed recorder loses (default: 1.0 s)')
     p.add_argument('--use-sim-time', action='store_true',
                    help='log times from /clock (sim time) instead of the receive time; waits for /clock')
-    p.add_argument('--clock-wait', type=float, default=10.0, metavar='S',
+    p.add_argument('--clock-wait', type=_number('--clock-wait', low=0.0, high=1.0e6, unit=' s'),
+                   default=10.0, metavar='S',
                    help='with --use-sim-time: how long to wait for the first /clock (default: 10 s)')
     p.add_argument('--namespace', default='/', help="the simulator node's namespace (default: /)")
     p.add_argument('--node', default=config.NODE_NAME,
                    help=f"the simulator node's name, for its parameters and ~/ topics (default: {config.NODE_NAME})")
-    p.add_argument('--duration', type=float, default=None, metavar='S', help='stop after S seconds (wall time)')
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=1.0e9, low_open=True, unit=' s'),
+                   default=None, metavar='S', help='stop after S seconds (wall time)')
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
     p.add_argument('--recover', type=Path, default=None, metavar='BAG',
                    help='instead of recording: rewrite a killed recording complete with all it flushed')
@@ -344,9 +379,6 @@ def record(args: argparse.Namespace) -> None:
         print(f'{PROG}: recovered {got.path}: {got.messages} messages on {got.topics} topics',
               file=sys.stderr)
         return
-    if args.duration is not None and not args.duration > 0.0:
-        msg = f'--duration must be positive, got {args.duration!r}'
-        raise CliError(msg)
     if args.all_topics and args.topics:
         msg = 'give topics or --all, not both'
         raise CliError(msg)
@@ -377,26 +409,28 @@ def _play_parser(sub: Any) -> None:
         'or Enter when stdin is a terminal.',
     )
     p.add_argument('bag', type=Path, help='the bag (directory, or a .mcap or .db3 file)')
-    p.add_argument('-r', '--rate', type=float, default=1.0, help='playback speed factor (default: 1)')
+    p.add_argument('-r', '--rate', type=_number('--rate', low=0.0, high=1.0e6, low_open=True), default=1.0,
+                   help='playback speed factor (default: 1)')
     p.add_argument('-l', '--loop', action='store_true', help='play again and again until stopped')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC', help='play only these topics')
     p.add_argument('-m', '--remap', nargs='+', action='extend', default=[], metavar='FROM:=TO',
                    help='publish topic FROM of the bag as TO')
-    p.add_argument('--clock', nargs='?', type=float, const=DEFAULT_CLOCK_HZ, default=None, metavar='HZ',
+    p.add_argument('--clock', nargs='?', type=_number('--clock', low=0.0, high=1.0e4, low_open=True, unit=' Hz'),
+                   const=DEFAULT_CLOCK_HZ, default=None, metavar='HZ',
                    help=f'publish /clock with the bag time at HZ (default {DEFAULT_CLOCK_HZ:g} Hz)')
     p.add_argument('--start-paused', action='store_true', help='start paused; resume with ~/resume')
-    p.add_argument('--start-offset', type=float, default=0.0, metavar='S', help="skip the bag's first S seconds")
-    p.add_argument('--playback-duration', type=float, default=None, metavar='S', help='play at most S seconds of the bag')
-    p.add_argument('-d', '--delay', type=float, default=0.0, metavar='S',
+    p.add_argument('--start-offset', type=_number('--start-offset', low=0.0, high=1.0e9, unit=' s'), default=0.0,
+                   metavar='S', help="skip the bag's first S seconds")
+    p.add_argument('--playback-duration', type=_number('--playback-duration', low=0.0, high=1.0e9, low_open=True,
+                                                       unit=' s'),
+                   default=None, metavar='S', help='play at most S seconds of the bag')
+    p.add_argument('-d', '--delay', type=_number('--delay', low=0.0, high=1.0e6, unit=' s'), default=0.0, metavar='S',
                    help='wait S seconds after creating the publishers, before playing')
     p.add_argument('--node-name', default=NODE_NAME, help=f"the player node's name (default: {NODE_NAME})")
 
 
 def play(args: argparse.Namespace) -> None:
     """Play a bag until its end (or, with --loop, until Ctrl-C or SIGTERM)."""
-    if args.delay < 0.0:
-        msg = f'--delay must not be negative, got {args.delay!r}'
-        raise CliError(msg)
     with _ros_errors():
         from .bag.play import PlayOptions, parse_remap
         from .bag.play import play as run_player
@@ -417,8 +451,7 @@ def _ros_errors() -> Iterator[None]:
     except Exception as exc:
         if not type(exc).__module__.startswith('rclpy'):
             raise
-        text = ' '.join(str(exc).split()) or type(exc).__name__
-        raise CliError(text) from None
+        raise CliError(one_line(exc)) from None
 
 
 def _validate_parser(sub: Any) -> None:
@@ -437,7 +470,8 @@ def _validate_parser(sub: Any) -> None:
                    help='ROS 2 parameter file applied over the recorded parameters, repeatable')
     p.add_argument('-p', '--param', action='append', default=[], metavar='NAME:=VALUE',
                    help='parameter override, repeatable')
-    p.add_argument('--tolerance', type=float, default=DEFAULT_TOLERANCE_PCT, metavar='PCT',
+    p.add_argument('--tolerance', type=_number('--tolerance', low=0.0, high=1.0e6, unit=' %'),
+                   default=DEFAULT_TOLERANCE_PCT, metavar='PCT',
                    help="pass limit: each maximum error in percent of its quantity's scale "
                    f'(default: {DEFAULT_TOLERANCE_PCT:g})')
     p.add_argument('--reference', default=None, metavar='TOPIC',
@@ -483,7 +517,7 @@ def _sweep_parser(sub: Any) -> None:
     p.add_argument('spec', type=Path, help='the sweep spec (YAML)')
     p.add_argument('--out', type=Path, default=None, metavar='DIR',
                    help="the sweep's directory (default: out/sweep_<name>)")
-    p.add_argument('--workers', type=int, default=None, metavar='N',
+    p.add_argument('--workers', type=_number('--workers', low=1, high=4096, integer=True), default=None, metavar='N',
                    help='local worker processes (default: every core; 1 runs in this process)')
     p.add_argument('--scheduler', default=None, metavar='ADDRESS',
                    help="run on the dask.distributed cluster whose scheduler is at ADDRESS (tcp://host:8786); "
@@ -499,19 +533,13 @@ def sweep(args: argparse.Namespace) -> int:
     """Run or resume a sweep; print its summary; return 0 if every run succeeded, 1 if not."""
     import signal
 
-    from .sweep import SweepError, load_spec, run_defs, run_sweep, summary_lines
+    from .sweep import load_spec, run_defs, run_sweep, summary_lines
     from .sweep.runs import describe
 
     def say(text: str) -> None:
         print(f'{PROG}: sweep: {text}', file=sys.stderr, flush=True)
 
-    try:
-        spec = load_spec(args.spec)
-    except SweepError as exc:
-        raise CliError(str(exc)) from None
-    if args.workers is not None and args.workers < 1:
-        msg = f'--workers must be at least 1, got {args.workers}'
-        raise CliError(msg)
+    spec = load_spec(args.spec)
     if args.dry_run:
         axes = ', '.join(f'{n} ({len(f.values)})' for n, f in spec.axes) or 'none'
         print(f'{spec.name}: {spec.total} runs = {spec.points} grid points x {spec.runs}; axes: {axes}; '
@@ -535,8 +563,6 @@ def sweep(args: argparse.Namespace) -> int:
     try:
         summary = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, fresh=args.fresh,
                             retry_failed=args.retry_failed, plots=not args.no_plots, report=report)
-    except SweepError as exc:
-        raise CliError(str(exc)) from None
     finally:
         signal.signal(signal.SIGTERM, previous)
     for line in summary_lines(summary.rows):
@@ -569,8 +595,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return validate(args)
         elif args.command == 'sweep':
             return sweep(args)
-    except (CliError, ParameterError, InputError, BagError, IntegrationError) as exc:
-        print(f'{PROG}: error: {exc}', file=sys.stderr)
+    except CraneSimError as exc:
+        print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted', file=sys.stderr)

@@ -17,6 +17,7 @@ from typing import Any, NamedTuple
 import yaml
 
 from .core import safety
+from .core.checks import LARGEST
 from .core.errors import ParameterError
 from .core.params import (
     JOINT_NAMES,
@@ -51,6 +52,12 @@ class ParamSpec(NamedTuple):
     low: float | None = None
     high: float | None = None
     choices: tuple[str, ...] | None = None
+    smallest: float | None = None
+    """The smallest magnitude but 0 (a double): a rate of 1e-300 Hz is refused, 0 (off) is not."""
+
+
+SMALLEST_RATE_HZ = IntegratorParams.SMALLEST_RATE_HZ
+"""The lowest non-zero rate of a tick, a timer or a real-time factor, Hz (smaller ones overflow)."""
 
 
 def _joint_specs() -> list[ParamSpec]:
@@ -75,15 +82,19 @@ def _joint_specs() -> list[ParamSpec]:
 
 PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('rate_hz', 'double', _D.integrator.rate_hz,
-              'Tick rate, Hz: every tick advances 1/rate_hz s of sim time.', True, 0.0, 1.0e6),
+              'Tick rate, Hz: every tick advances 1/rate_hz s of sim time.', True, 0.0, 1.0e6,
+              smallest=SMALLEST_RATE_HZ),
     ParamSpec('integrator.rtol', 'double', _D.integrator.rtol,
-              'Relative tolerance of the Dormand-Prince 5(4) error control.', low=0.0, high=1.0),
+              'Relative tolerance of the Dormand-Prince 5(4) error control.', low=0.0, high=1.0,
+              smallest=IntegratorParams.SMALLEST_TOLERANCE),
     ParamSpec('integrator.atol', 'double', _D.integrator.atol,
-              'Absolute tolerance of the Dormand-Prince 5(4) error control.', low=0.0, high=1.0),
+              'Absolute tolerance of the Dormand-Prince 5(4) error control.', low=0.0, high=1.0,
+              smallest=IntegratorParams.SMALLEST_TOLERANCE),
     ParamSpec('integrator.max_steps_per_tick', 'integer', _D.integrator.max_steps_per_tick,
               'Step budget of one tick.', low=1, high=1e9),
     ParamSpec('gravity', 'double', _D.gravity, 'Gravitational acceleration, m/s^2.', True, 0.0, 100.0),
-    ParamSpec('load.mass', 'double', _D.load.mass, 'Load mass, kg.', True, 0.0, 1.0e7),
+    ParamSpec('load.mass', 'double', _D.load.mass, 'Load mass, kg.', True, 0.0, 1.0e7,
+              smallest=LoadParams.SMALLEST_MASS),
     ParamSpec('load.size', 'double_array', list(_D.load.size),
               'Load box edges [a, b, c] along body x, y, z, m.', True),
     ParamSpec('load.hook_offset', 'double_array', [],
@@ -168,14 +179,16 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('load_frame_id', 'string', 'load', 'Frame of the load (child frame of load/odom).', True),
     ParamSpec('publish_clock', 'bool', False, 'Publish /clock with the sim time.', True),
     ParamSpec('real_time_factor', 'double', 1.0,
-              'Sim seconds per wall second (0 = as fast as possible).', low=0.0, high=1.0e6),
+              'Sim seconds per wall second (0 = as fast as possible).', low=0.0, high=1.0e6,
+              smallest=SMALLEST_RATE_HZ),
     ParamSpec('lockstep', 'bool', False, 'Advance only on ~/step service calls.', True),
     ParamSpec('steps_per_call', 'integer', 1, 'Ticks advanced by one ~/step call.', low=1, high=1e9),
     ParamSpec('diagnostics_rate_hz', 'double', 1.0,
-              'Rate of /diagnostics on the steady clock, Hz (0 = none).', True, 0.0, 1.0e3),
+              'Rate of /diagnostics on the steady clock, Hz (0 = none).', True, 0.0, 1.0e3,
+              smallest=SMALLEST_RATE_HZ),
     ParamSpec('markers.rate_hz', 'double', 20.0,
               'Rate of ~/markers (visualization_msgs/MarkerArray) in sim time, Hz (0 = none).',
-              True, 0.0, 1.0e3),
+              True, 0.0, 1.0e3, smallest=SMALLEST_RATE_HZ),
     ParamSpec('markers.wind_arrow_scale', 'double', 0.2,
               'Length of the wind arrow of ~/markers per wind speed, m per m/s.', low=0.0, high=1.0e3),
     ParamSpec('anemometers.topics', 'string_array', [],
@@ -260,12 +273,10 @@ def check_value(name: str, value: Any) -> Any:
         msg = f'parameter {name!r} must be a {spec.kind}, got {kind} {value!r}{hint}'
         raise ParameterError(msg)
     if spec.kind == 'double':
-        if math.isnan(value):
-            msg = f'parameter {name!r} must not be NaN'
-            raise ParameterError(msg)
-        if spec.low is not None and value < spec.low or spec.high is not None and value > spec.high:
-            msg = f'parameter {name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
-            raise ParameterError(msg)
+        check_double(spec, name, value)
+    if spec.kind == 'double_array':
+        for i, x in enumerate(value):
+            check_double(spec, f'{name}[{i}]', x)
     if spec.kind == 'integer' and (
         spec.low is not None and value < spec.low or spec.high is not None and value > spec.high
     ):
@@ -275,6 +286,25 @@ def check_value(name: str, value: Any) -> Any:
         msg = f'parameter {name!r} must be one of {", ".join(spec.choices)}, got {value!r}'
         raise ParameterError(msg)
     return list(value) if isinstance(value, tuple) else value
+
+
+def check_double(spec: ParamSpec, name: str, value: float) -> None:
+    """Refuse (ParameterError) NaN, infinities, values out of range (+-LARGEST if none) and tiny ones."""
+    what = f'parameter {name!r}'
+    if math.isnan(value):
+        msg = f'{what} must not be NaN'
+        raise ParameterError(msg)
+    if math.isinf(value):
+        msg = f'{name} must be finite, got {value!r}'
+        raise ParameterError(msg)
+    low = -LARGEST if spec.low is None else spec.low
+    high = LARGEST if spec.high is None else spec.high
+    if not low <= value <= high:
+        msg = f'{what} = {value!r} is outside [{low!r}, {high!r}]'
+        raise ParameterError(msg)
+    if spec.smallest is not None and value != 0.0 and abs(value) < spec.smallest:
+        msg = f'{what} = {value!r} is too small: 0 or at least {spec.smallest!r}'
+        raise ParameterError(msg)
 
 
 def defaults() -> dict[str, Any]:

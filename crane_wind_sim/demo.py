@@ -49,10 +49,11 @@ from .bag.record import default_topics
 from .bag.shipped import CRANE_GUSTS_BAG
 from .control import PAPER_CYCLE
 from .core import ParameterError
+from .core.checks import number
 from .interface import resolve
 from .markers import TOPIC as MARKERS_TOPIC
 from .resources import share_path
-from .ros.launch import Launched, LaunchError, isolated_domain, wait_for
+from .ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, wait_for
 
 NAME = 'live-crane-cycle'
 WIND_OFFSET_S = 510.0
@@ -171,15 +172,13 @@ def _localhost() -> Iterator[None]:
 
 
 def _check(options: DemoOptions) -> Path:
-    if not 0.0 < options.rate <= 20.0:
-        msg = f'--rate must be in (0, 20], got {options.rate!r}'
-        raise ParameterError(msg)
+    number('--rate', options.rate, low=0.0, high=20.0, low_open=True)
+    number('--wind-offset', options.wind_offset_s, low=0.0, high=1.0e7, unit=' s')
+    if options.domain_id is not None:
+        number('--domain-id', options.domain_id, low=0, high=232, integer=True)
     wind = options.wind_bag or share_path('bags', CRANE_GUSTS_BAG)
     if not wind.exists():
         msg = f'{wind}: no such bag'
-        raise ParameterError(msg)
-    if options.wind_offset_s < 0.0:
-        msg = f'--wind-offset must not be negative, got {options.wind_offset_s!r}'
         raise ParameterError(msg)
     return wind
 
@@ -190,7 +189,7 @@ def run(options: DemoOptions = DemoOptions(), *, log: Callable[[str], None] = pr
     Raises:
         ParameterError: Bad options.
         LaunchError: A part failed to start or ended badly (its log's tail is in the message).
-        AssertionError: A part did not get ready or did not end in time (what is named).
+        LaunchTimeout: A part did not get ready or did not end in time (what is named).
     """
     wind = _check(options)
     out = options.out
@@ -268,7 +267,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
         while not probe.trigger('/cycle_publisher/start', timeout=timeout).success:
             if time.monotonic() > deadline:
                 msg = f'the cycle publisher heard no /clock within {timeout:g} s'
-                raise AssertionError(msg)
+                raise LaunchTimeout(msg)
             spin()
         probe.trigger('/crane_wind_sim_player/resume', timeout=timeout)
         wait_for(lambda: probe.clock_ns is not None, spin, timeout=timeout, what='/clock')

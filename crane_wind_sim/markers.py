@@ -37,6 +37,7 @@ import numpy as np
 from . import config
 from .core import Snapshot
 from .core.errors import ParameterError
+from .core.params import IntegratorParams
 from .core.safety import PAPER_BANDS, paper_band
 from .interface import TYPESTORE, Topic
 
@@ -172,6 +173,9 @@ def period_ns(rate_hz: float) -> int | None:
         return None
     if not (math.isfinite(rate_hz) and rate_hz > 0.0):
         msg = f'markers.rate_hz must be positive or 0 (off), got {rate_hz!r}'
+        raise ParameterError(msg)
+    if rate_hz < IntegratorParams.SMALLEST_RATE_HZ:
+        msg = f'markers.rate_hz must be 0 (off) or at least {IntegratorParams.SMALLEST_RATE_HZ:g} Hz, got {rate_hz!r}'
         raise ParameterError(msg)
     return max(1, round(1e9 / rate_hz))
 

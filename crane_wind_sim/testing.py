@@ -43,7 +43,7 @@ import pytest
 
 from . import config, interface
 from .resources import share_path
-from .ros.launch import DOMAIN_IDS_ENV, Launched, LaunchError, isolated_domain, wait_for
+from .ros.launch import DOMAIN_IDS_ENV, Launched, LaunchError, LaunchTimeout, isolated_domain, wait_for
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -526,9 +526,12 @@ class CraneSim:
         """Spin until condition() holds (wall-time deadline timeout s, default options.timeout).
 
         Raises:
-            AssertionError: Not in time; the message names what.
+            AssertionError: Not in time (a test failure); the message names what.
         """
-        wait_for(condition, self.spin, timeout=timeout or self.options.timeout, what=what)
+        try:
+            wait_for(condition, self.spin, timeout=timeout or self.options.timeout, what=what)
+        except LaunchTimeout as exc:
+            raise AssertionError(str(exc)) from None
 
     # Topics ----------------------------------------------------------------------------------
 

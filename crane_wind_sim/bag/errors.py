@@ -1,7 +1,7 @@
-"""Bag I/O errors."""
+"""Bag I/O errors (defined with the package's other errors in crane_wind_sim.errors)."""
 
 from __future__ import annotations
 
+from ..errors import BagError
 
-class BagError(Exception):
-    """Bag could not be written or read."""
+__all__ = ['BagError']

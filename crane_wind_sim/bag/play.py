@@ -50,6 +50,8 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..interface import OUTPUTS, input_topics, resolve
+from ..core.checks import NumberError, number
+from ..errors import one_line
 from .errors import BagError
 from .reader import bag_info, read_messages, read_raw
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
@@ -129,7 +131,7 @@ def _check_name(name: str) -> None:
     try:
         validate_full_topic_name(name)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid topic {name!r}: {" ".join(str(err).split())}'
+        msg = f'invalid topic {name!r}: {one_line(err)}'
         raise BagError(msg) from None
 
 
@@ -180,22 +182,20 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
 
     """
     bag = options.bag
-    if not options.rate > 0.0 or options.rate > 1.0e6:
-        msg = f'rate must be in (0, 1e6], got {options.rate!r}'
-        raise BagError(msg)
-    if options.clock_hz is not None and not 0.0 < options.clock_hz <= 1.0e4:
-        msg = f'clock rate must be in (0, 1e4] Hz, got {options.clock_hz!r}'
-        raise BagError(msg)
-    if options.start_offset_s < 0.0:
-        msg = f'start offset must not be negative, got {options.start_offset_s!r} s'
-        raise BagError(msg)
-    if options.playback_duration_s is not None and not options.playback_duration_s > 0.0:
-        msg = f'playback duration must be positive, got {options.playback_duration_s!r} s'
-        raise BagError(msg)
+    try:
+        number('rate', options.rate, low=0.0, high=1.0e6, low_open=True)
+        if options.clock_hz is not None:
+            number('clock rate', options.clock_hz, low=0.0, high=1.0e4, low_open=True, unit=' Hz')
+        number('start offset', options.start_offset_s, low=0.0, high=1.0e9, unit=' s')
+        if options.playback_duration_s is not None:
+            number('playback duration', options.playback_duration_s, low=0.0, high=1.0e9, low_open=True, unit=' s')
+        number('delay', options.delay_s, low=0.0, high=1.0e6, unit=' s')
+    except NumberError as exc:
+        raise BagError(str(exc)) from None
     try:
         validate_node_name(options.node_name)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid node name {options.node_name!r}: {" ".join(str(err).split())}'
+        msg = f'invalid node name {options.node_name!r}: {one_line(err)}'
         raise BagError(msg) from None
     info = bag_info(bag)
     present = {t.topic: t for t in info.topics}

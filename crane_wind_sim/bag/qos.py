@@ -17,6 +17,7 @@ from rosbags.interfaces import (
 from rosbags.rosbag2.metadata import dump_qos_v9
 
 from .errors import BagError
+from ..errors import one_line
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -141,7 +142,7 @@ def parse_qos(text: str) -> list[Qos]:
     try:
         items = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        problem = ' '.join(str(err).split())
+        problem = one_line(err)
         msg = f'QoS profiles are not valid YAML: {problem}'
         raise BagError(msg) from None
     if not isinstance(items, list) or not items:

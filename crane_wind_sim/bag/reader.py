@@ -15,6 +15,7 @@ from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader
 
 from .errors import BagError
+from ..errors import one_line
 from .typestore import jazzy_typestore
 from .writer import STATE_KEY, STATE_RECORDING, is_being_written
 
@@ -73,10 +74,10 @@ class BagInfo(NamedTuple):
 
 def _problem(err: BaseException) -> str:
     """Describe an exception on one line, naming its type unless it is one of rosbags' own."""
-    text = ' '.join(str(err).split())
-    if type(err).__module__.startswith('rosbags.'):
-        return text or type(err).__name__
-    return f'{type(err).__name__}: {text}' if text else type(err).__name__
+    text = one_line(err)
+    if type(err).__module__.startswith('rosbags.') or not str(err).strip():
+        return text
+    return f'{type(err).__name__}: {text}'
 
 
 def _check_path(path: Path) -> None:

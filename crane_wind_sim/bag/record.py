@@ -61,6 +61,8 @@ from rosgraph_msgs.msg import Clock
 
 from .. import __version__, config
 from ..interface import INPUTS, OUTPUTS, resolve
+from ..core.checks import NumberError, number
+from ..errors import one_line
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
@@ -413,7 +415,7 @@ def _check_topics(topics: Iterable[str]) -> None:
         try:
             validate_full_topic_name(topic)
         except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-            msg = f'invalid topic {topic!r}: {" ".join(str(err).split())}'
+            msg = f'invalid topic {topic!r}: {one_line(err)}'
             raise BagError(msg) from None
 
 
@@ -439,9 +441,13 @@ def record(
             /clock came within clock_wait_s with use_sim_time.
 
     """
-    if not options.flush_interval_s > 0.0:
-        msg = f'flush interval must be positive, got {options.flush_interval_s!r} s'
-        raise BagError(msg)
+    try:
+        number('flush interval', options.flush_interval_s, low=0.0, high=1.0e6, low_open=True, unit=' s')
+        number('clock wait', options.clock_wait_s, low=0.0, high=1.0e6, unit=' s')
+        if options.duration_s is not None:
+            number('duration', options.duration_s, low=0.0, high=1.0e9, low_open=True, unit=' s')
+    except NumberError as exc:
+        raise BagError(str(exc)) from None
     topics = tuple(options.topics) or tuple(
         default_topics(namespace=options.namespace, node=options.node)
     )
@@ -449,7 +455,7 @@ def record(
     try:
         validate_node_name(options.node)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid node name {options.node!r}: {" ".join(str(err).split())}'
+        msg = f'invalid node name {options.node!r}: {one_line(err)}'
         raise BagError(msg) from None
     wanted = set(topics)
 

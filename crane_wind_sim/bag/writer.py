@@ -18,6 +18,7 @@ from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from .errors import BagError
+from ..errors import one_line
 from .qos import DEFAULT_QOS, parse_qos
 from .typestore import jazzy_typestore
 
@@ -295,7 +296,7 @@ class BagWriter:
         try:
             data = jazzy_typestore().serialize_cdr(msg, connection.msgtype)
         except Exception as err:  # noqa: BLE001 - rosbags raises struct, type and value errors
-            problem = ' '.join(str(err).split())
+            problem = one_line(err)
             text = f'{self.path}: topic {topic!r}: cannot serialize {msgtype}: {problem}'
             raise BagError(text) from None
         self._write(connection, time_ns, data)

@@ -55,3 +55,67 @@ def choice(name: str, value: str, choices: tuple[str, ...]) -> str:
         msg = f'{name} must be one of {", ".join(choices)}, got {value!r}'
         raise ParameterError(msg)
     return value
+
+
+LARGEST = 1.0e9
+"""The largest magnitude number() takes when no bound is given (past it nothing here is physical)."""
+
+
+class NumberError(ParameterError):
+    """A number from outside is not finite or out of range; problem is the message without the name."""
+
+    def __init__(self, name: str, problem: str) -> None:
+        super().__init__(f'{name} {problem}' if name else problem)
+        self.name = name
+        self.problem = problem
+
+
+def _bound(x: float) -> str:
+    """Return x as a range bound reads: 0, 20, 0.001, 1e6, 1e-30."""
+    return f'{x:g}'.replace('e+0', 'e').replace('e+', 'e').replace('e-0', 'e-')
+
+
+def number(
+    name: str,
+    value: object,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    smallest: float | None = None,
+    integer: bool = False,
+    unit: str = '',
+) -> float:
+    """Return value as a float (an int if integer) if it is a finite number within its range.
+
+    The one check of the numbers that come from outside: command-line options, options records,
+    sweep specs. A missing bound is +-LARGEST, so 1e300 is refused everywhere.
+
+    Args:
+        name: What the number is, as its user wrote it (--flush-interval, load.mass).
+        value: The number (bools are refused).
+        low: Lowest value (-LARGEST if None); excluded with low_open.
+        high: Highest value (LARGEST if None).
+        low_open: The range is (low, high] instead of [low, high].
+        smallest: The smallest magnitude but 0: 0 stays allowed, 1e-300 is refused.
+        integer: The number must be a whole number; an int is returned.
+        unit: Appended to the range in the message (' s', ' Hz').
+
+    Raises:
+        NumberError: Not a number, not finite, out of range or too small; the message names it.
+    """
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise NumberError(name, f'must be a number, got {value!r}')
+    if integer and isinstance(value, float) and not value.is_integer():
+        raise NumberError(name, f'must be a whole number, got {value!r}')
+    x = float(value) if not integer else value
+    if not math.isfinite(x):
+        raise NumberError(name, f'must be finite, got {float(value)!r}')
+    lo = -LARGEST if low is None else low
+    hi = LARGEST if high is None else high
+    if x < lo or x > hi or (low_open and x == lo):
+        interval = f'{"(" if low_open else "["}{_bound(lo)}, {_bound(hi)}]{unit}'
+        raise NumberError(name, f'must be in {interval}, got {value!r}')
+    if smallest is not None and x != 0 and abs(x) < smallest:
+        raise NumberError(name, f'must be 0 or at least {_bound(smallest)}{unit} in size, got {value!r}')
+    return int(x) if integer else float(x)

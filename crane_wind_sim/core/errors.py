@@ -1,19 +1,7 @@
-"""Errors of the physics core."""
+"""Errors of the physics core (defined with the package's other errors in crane_wind_sim.errors)."""
 
 from __future__ import annotations
 
+from ..errors import DivergenceError, InputError, IntegrationError, ParameterError
 
-class ParameterError(ValueError):
-    """A physical or numerical parameter is invalid."""
-
-
-class InputError(ValueError):
-    """An input (wind, joint command) is invalid."""
-
-
-class IntegrationError(RuntimeError):
-    """The integrator could not advance the state."""
-
-
-class DivergenceError(IntegrationError):
-    """The state left what the parameters allow: not finite, or more kinetic energy than possible."""
+__all__ = ['DivergenceError', 'InputError', 'IntegrationError', 'ParameterError']

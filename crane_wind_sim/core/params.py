@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import ClassVar, Literal
 
 from .checks import choice as _choice
 from .checks import finite as _finite
@@ -39,8 +39,14 @@ class LoadParams:
     drag_coefficient: float = 1.05
     inertia: Vec3 | None = None
 
+    SMALLEST_MASS: ClassVar[float] = 1.0e-3
+    """The lightest load, kg: below it the inverse mass matrix of the integrator overflows."""
+
     def __post_init__(self) -> None:
         _positive('load.mass', self.mass)
+        if self.mass < self.SMALLEST_MASS:
+            msg = f'load.mass must be at least {self.SMALLEST_MASS:g} kg, got {self.mass!r}'
+            raise ParameterError(msg)
         size = _vector('load.size', self.size, 3)
         for i, v in enumerate(size):
             _positive(f'load.size[{i}]', v)
@@ -255,13 +261,25 @@ class IntegratorParams:
     atol: float = 1.0e-10
     max_steps_per_tick: int = 10000
 
+    SMALLEST_RATE_HZ: ClassVar[float] = 1.0e-3
+    """The lowest tick rate, Hz: a tick of 1000 s (smaller ones overflow the tick length in ns)."""
+    SMALLEST_TOLERANCE: ClassVar[float] = 1.0e-30
+    """The smallest rtol and atol: below it the error norm divides by zero at a zero state."""
+
     def __post_init__(self) -> None:
         _positive('rate_hz', self.rate_hz)
         if self.rate_hz > 1.0e6:
             msg = f'rate_hz must be at most 1e6, got {self.rate_hz!r}'
             raise ParameterError(msg)
+        if self.rate_hz < self.SMALLEST_RATE_HZ:
+            msg = f'rate_hz must be at least {self.SMALLEST_RATE_HZ:g} Hz, got {self.rate_hz!r}'
+            raise ParameterError(msg)
         _positive('integrator.rtol', self.rtol)
         _positive('integrator.atol', self.atol)
+        for name, value in (('integrator.rtol', self.rtol), ('integrator.atol', self.atol)):
+            if value < self.SMALLEST_TOLERANCE:
+                msg = f'{name} must be at least {self.SMALLEST_TOLERANCE:g}, got {value!r}'
+                raise ParameterError(msg)
         if int(self.max_steps_per_tick) < 1:
             msg = f'integrator.max_steps_per_tick must be at least 1, got {self.max_steps_per_tick!r}'
             raise ParameterError(msg)

@@ -514,10 +514,14 @@ class Simulation:
         args[A_CRANE + 1] = p.crane.pivot_height
         args[A_WIND:A_WIND + 3] = wind
         args[A_TIP] = float(self._tip_anemometer)
-        if self._integrate is integrate:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
-        else:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(status, args)
+        try:
+            if self._integrate is integrate:
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
+            else:
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(status, args)
+        except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
+            msg = f'the integrator divided by zero in the tick at t = {self._time_ns * 1e-9:.6g} s'
+            raise IntegrationError(msg) from None
         # The divergence guard: a non-finite state, or more kinetic energy than possible.
         check_state(y, p.load.mass, self._model.inertia, self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
         self._y = y

@@ -22,12 +22,21 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import IO
 
+from ..errors import LaunchError, LaunchTimeout
+
+__all__ = [
+    'DEFAULT_DOMAIN_IDS',
+    'DOMAIN_IDS_ENV',
+    'LaunchError',
+    'LaunchTimeout',
+    'Launched',
+    'domain_ids',
+    'isolated_domain',
+    'wait_for',
+]
+
 DOMAIN_IDS_ENV = 'CRANE_SIM_DOMAIN_IDS'
 DEFAULT_DOMAIN_IDS = range(1, 102)
-
-
-class LaunchError(RuntimeError):
-    """A process did not start or behave, or no domain id is free (the message says which)."""
 
 
 def domain_ids() -> range:
@@ -97,13 +106,13 @@ def wait_for(condition: Callable[[], bool], spin: Callable[[], None], *, timeout
     """Call spin until condition() holds.
 
     Raises:
-        AssertionError: Not within timeout seconds (wall time); the message names what.
+        LaunchTimeout: Not within timeout seconds (wall time); the message names what.
     """
     deadline = time.monotonic() + timeout
     while not condition():
         if time.monotonic() > deadline:
             msg = f'timed out after {timeout:g} s waiting for {what}'
-            raise AssertionError(msg)
+            raise LaunchTimeout(msg)
         spin()
 
 
@@ -150,13 +159,13 @@ class Launched:
         """Wait for its exit; return the code.
 
         Raises:
-            AssertionError: Still running after timeout s.
+            LaunchTimeout: Still running after timeout s.
         """
         try:
             return self.popen.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             msg = f'{self.name} did not exit within {timeout:g} s'
-            raise AssertionError(msg) from None
+            raise LaunchTimeout(msg) from None
 
     def stop(self, sig: int = signal.SIGINT, *, timeout: float = 20.0) -> int:
         """Send sig (unless it exited), wait (SIGKILL after timeout s); return the exit code."""

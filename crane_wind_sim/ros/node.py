@@ -27,10 +27,7 @@ still take parameters and inputs but step nothing and publish nothing.
 
 from __future__ import annotations
 
-import gc
 import math
-import signal
-import sys
 import threading
 import time
 import traceback
@@ -39,17 +36,14 @@ from collections.abc import Iterator
 from functools import partial
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock
 from rclpy.clock_type import ClockType
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import SetBool, Trigger
 
@@ -656,88 +650,7 @@ class CraneSimNode(Node):
         self._diagnostics_publisher.publish(array)
 
 
-# The executable --------------------------------------------------------------------------
+if __name__ == '__main__':  # python -m crane_wind_sim.ros.node: the crane_sim executable
+    from .executable import run_simulator
 
-
-def _one_line(exc: BaseException) -> str:
-    return ' '.join(str(exc).split()) or type(exc).__name__
-
-
-def param_files(argv: list[str]) -> list[str]:
-    """Return the paths given with --params-file inside the --ros-args sections of argv."""
-    files, inside, it = [], False, iter(argv)
-    for arg in it:
-        if arg == '--ros-args':
-            inside = True
-        elif arg == '--':
-            inside = False
-        elif inside and arg == '--params-file':
-            path = next(it, None)
-            if path is not None:
-                files.append(path)
-    return files
-
-
-def main(args: list[str] | None = None) -> int:
-    """Run the node until Ctrl-C or SIGTERM; return the exit code.
-
-    The executor spins in a thread of its own and wakes only when something comes in; the main
-    thread sleeps until SIGINT or SIGTERM (their handlers only set a flag), then shuts the
-    executor down, which lets its callback in progress finish, and stops the loop's thread.
-
-    Args:
-        args: Command line (program name first), sys.argv if None; ROS arguments follow --ros-args.
-
-    Returns:
-        0 after a clean stop, 2 if the arguments or parameters are invalid.
-    """
-    argv = sys.argv if args is None else args
-    prog = 'crane_sim'
-    try:
-        # Parameter files first: a one-line error naming file and parameter, not rcl's log.
-        for path in param_files(argv):
-            config.read_param_file(path)
-    except ParameterError as exc:
-        print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
-        return 2
-    stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda signum, frame: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node = None
-    try:
-        try:
-            rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        except Exception as exc:  # rcl refuses malformed --ros-args with RCLError
-            print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
-            return 2
-        extra = rclpy.utilities.remove_ros_args(argv)[1:]
-        if extra:
-            print(f'{prog}: error: unexpected arguments {extra!r} (parameters go after --ros-args)', file=sys.stderr)
-            return 2
-        try:
-            node = CraneSimNode()
-        except ParameterError as exc:
-            print(f'{prog}: error: {_one_line(exc)}', file=sys.stderr)
-            return 2
-        # The loop's thread waits for the GIL at most this long when a callback holds it; what
-        # the set-up allocated is kept out of the collector's full passes (no long pauses).
-        sys.setswitchinterval(SWITCH_INTERVAL_S)
-        gc.freeze()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        spinner = threading.Thread(target=executor.spin, name='crane_sim executor', daemon=True)
-        spinner.start()
-        while not stop.wait(STOP_POLL_S) and rclpy.ok() and spinner.is_alive():
-            pass
-        executor.shutdown()
-        spinner.join(STOP_POLL_S * 10)
-        return 0
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-
-
-if __name__ == '__main__':
-    sys.exit(main())
+    raise SystemExit(run_simulator())

@@ -1,11 +1,7 @@
-"""Errors of the sweeps."""
+"""Errors of the sweeps (defined with the package's other errors in crane_wind_sim.errors)."""
 
 from __future__ import annotations
 
+from ..errors import SpecError, SweepError
 
-class SweepError(Exception):
-    """A sweep cannot be run or resumed."""
-
-
-class SpecError(SweepError):
-    """A sweep spec is invalid; the message names the file and the key."""
+__all__ = ['SpecError', 'SweepError']

@@ -12,7 +12,6 @@ wind at the anemometer, as the node takes it (so wind.profile and wind.anemomete
 from __future__ import annotations
 
 import math
-import traceback
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -24,6 +23,7 @@ from ..control.cycle import Move, cycle_velocities, scaled
 from ..core import Simulation
 from ..core.params import JOINT_NAMES, SimParams
 from ..core.wind import Constant, Kaimal, Recorded, eog_speed, to_world, turbulence_intensity
+from ..errors import one_line
 from .metrics import METRICS, residual_swing, rope_angles, wind_limits
 from .runs import RunDef, node_values, sweep_values
 from .spec import SweepSpec
@@ -200,7 +200,7 @@ def execute_run(spec: SweepSpec, run: RunDef) -> RunResult:
     try:
         metrics = simulate_run(spec, run)
     except Exception as exc:  # a failed run is a result, reported with its parameters
-        text = ' '.join(str(exc).split()) or traceback.format_exception_only(type(exc), exc)[-1].strip()
+        text = one_line(exc)
         return RunResult(run.number, run.seed, 'failed', None, f'{type(exc).__name__}: {text}')
     return RunResult(run.number, run.seed, 'ok', metrics, '')
 

@@ -44,6 +44,7 @@ import yaml
 
 from .. import config
 from ..control.cycle import PAPER_CYCLE, RAMP_S, Move
+from ..core.checks import NumberError, number
 from ..core.errors import ParameterError
 from ..core.params import JOINT_NAMES
 from ..core.wind import EOG_PERIOD, TURBULENCE_CLASSES
@@ -328,14 +329,13 @@ def _integer(ctx: _Ctx, where: str, value: Any, low: int, high: int) -> int:
     return value
 
 
-def _number(ctx: _Ctx, where: str, value: Any, low: float, high: float, *, open_low: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ctx.fail(where, f'must be a number, got {value!r}')
-    number = float(value)
-    if not math.isfinite(number) or number > high or number < low or (open_low and number == low):
-        bracket = '(' if open_low else '['
-        raise ctx.fail(where, f'must be in {bracket}{low:g}, {high:g}], got {number!r}')
-    return number
+def _number(ctx: _Ctx, where: str, value: Any, low: float | None, high: float | None, *,
+            open_low: bool = False) -> float:
+    """Return value if it passes the package's check of numbers (None: the largest magnitude it takes)."""
+    try:
+        return number(where, value, low=low, high=high, low_open=open_low)
+    except NumberError as exc:
+        raise ctx.fail(where, exc.problem) from None
 
 
 def _flatten(prefix: str, tree: Mapping[str, Any], out: dict[str, Any]) -> None:
@@ -424,10 +424,9 @@ def _check_sweep_value(spec: ParamSpec, value: Any) -> Any:
         hint = ' (write it with a decimal point)' if spec.kind == 'double' and kind == 'integer' else ''
         msg = f'parameter {spec.name!r} must be a {spec.kind}, got {kind} {value!r}{hint}'
         raise ParameterError(msg)
-    if spec.kind in ('double', 'integer'):
-        if isinstance(value, float) and math.isnan(value):
-            msg = f'parameter {spec.name!r} must not be NaN'
-            raise ParameterError(msg)
+    if spec.kind == 'double':
+        config.check_double(spec, spec.name, value)
+    if spec.kind == 'integer':
         if (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high):
             msg = f'parameter {spec.name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
             raise ParameterError(msg)
@@ -502,7 +501,7 @@ def _form(ctx: _Ctx, where: str, entry: Any, kind: str, check: Any) -> Form:
             w = entry['weights']
             if not isinstance(w, list) or len(w) != len(values):
                 raise ctx.fail(f'{where}.weights', f'must be a list of {len(values)} numbers, got {w!r}')
-            weights = tuple(_number(ctx, f'{where}.weights[{i}]', x, 0.0, math.inf) for i, x in enumerate(w))
+            weights = tuple(_number(ctx, f'{where}.weights[{i}]', x, 0.0, None) for i, x in enumerate(w))
             total = sum(weights)
             if not total > 0.0:
                 raise ctx.fail(f'{where}.weights', f'must not all be zero, got {w!r}')
@@ -513,8 +512,8 @@ def _form(ctx: _Ctx, where: str, entry: Any, kind: str, check: Any) -> Form:
     if not isinstance(arg, list) or len(arg) != 2:
         names = {'uniform': 'LOW, HIGH', 'normal': 'MEAN, STD', 'weibull': 'SHAPE, SCALE'}[form]
         raise ctx.fail(at, f'must be a list [{names}], got {arg!r}')
-    a = _number(ctx, f'{at}[0]', arg[0], -math.inf, math.inf)
-    b = _number(ctx, f'{at}[1]', arg[1], -math.inf, math.inf)
+    a = _number(ctx, f'{at}[0]', arg[0], None, None)
+    b = _number(ctx, f'{at}[1]', arg[1], None, None)
     if form == 'uniform':
         if a > b:
             raise ctx.fail(at, f'LOW {a!r} is above HIGH {b!r}')

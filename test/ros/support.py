@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 
 from crane_wind_sim import interface
 from crane_wind_sim.ros.convert import message_class
-from crane_wind_sim.ros.launch import wait_for
+from crane_wind_sim.ros.launch import LaunchTimeout, wait_for
 from crane_wind_sim.ros.node import CraneSimNode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -74,8 +74,11 @@ class Harness:
         self.executor.spin_once(timeout_sec=timeout)
 
     def until(self, condition: Callable[[], bool], *, timeout: float = 10.0, what: str = 'a condition') -> None:
-        """Spin until condition holds."""
-        wait_for(condition, self.spin, timeout=timeout, what=what)
+        """Spin until condition holds; AssertionError (a test failure) if not within timeout s."""
+        try:
+            wait_for(condition, self.spin, timeout=timeout, what=what)
+        except LaunchTimeout as exc:
+            raise AssertionError(str(exc)) from None
 
     def publisher(self, topic: str, msgtype: str, qos: QoSProfile = RELIABLE) -> Any:
         """Return a publisher on topic, made once, after it has matched a subscription."""
