@@ -50,6 +50,7 @@ def _number(option: str, **bounds: Any) -> Callable[[str], float]:
             raise argparse.ArgumentTypeError(str(exc)) from None
 
     parse.__name__ = option
+    parse.bounds = bounds  # type: ignore[attr-defined]  # for the tests: which options are checked
     return parse
 
 
@@ -90,7 +91,7 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
                    help='parameter override, as ros2 run ... -p NAME:=VALUE; repeatable')
     p.add_argument('--inputs', action='append', type=Path, default=[], metavar='BAG',
                    help='bag of wind and joint-command messages on the input topics, repeatable')
-    p.add_argument('--duration', type=_number('--duration', low=0.0, high=DURATION_LIMIT_S, low_open=True, unit=' s'),
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=DURATION_LIMIT_S, low_open=True, smallest=1e-3, unit=' s'),
                    default=None, metavar='S', help='sim seconds')
     p.add_argument('--out', type=Path, default=None, metavar='BAG', help='output bag (default: out/<scenario>)')
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
@@ -166,7 +167,7 @@ def simulate(args: argparse.Namespace) -> Path:
     if duration is None:
         msg = 'give --duration (or --scenario)'
         raise CliError(msg)
-    duration = number('--duration', duration, low=0.0, high=DURATION_LIMIT_S, low_open=True, unit=' s')
+    duration = number('--duration', duration, low=0.0, high=DURATION_LIMIT_S, low_open=True, smallest=1e-3, unit=' s')
     out = args.out or Path('out') / (scenario.name if scenario else 'simulation')
     inputs = _read_inputs(inputs_bags) if inputs_bags else []
     inputs = _with_wind(inputs, getattr(args, 'wind', None), duration, values['frame_id'])
@@ -273,7 +274,7 @@ def _demo_parser(sub: Any) -> None:
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     p.add_argument('--offline', action='store_true',
                    help='simulate the paper-crane-cycle scenario offline and plot it (no ROS graph)')
-    p.add_argument('--rate', type=_number('--rate', low=0.0, high=20.0, low_open=True), default=1.0, metavar='X',
+    p.add_argument('--rate', type=_number('--rate', low=0.0, high=20.0, low_open=True, smallest=1e-3), default=1.0, metavar='X',
                    help="the node's real-time factor and the player's rate (default: 1, real time)")
     p.add_argument('--wind-bag', type=Path, default=None, metavar='BAG',
                    help='wind bag to replay (default: the shipped anemometer_2012_06_07_crane_gusts)')
@@ -349,7 +350,7 @@ def _record_parser(sub: Any) -> None:
     p.add_argument('-o', '--output', '--out', type=Path, default=None, metavar='BAG', dest='output',
                    help='bag directory (default: rosbag2_YYYY_MM_DD-HH_MM_SS)')
     p.add_argument('-s', '--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    p.add_argument('--flush-interval', type=_number('--flush-interval', low=0.0, high=1.0e6, low_open=True, unit=' s'),
+    p.add_argument('--flush-interval', type=_number('--flush-interval', low=0.0, high=1.0e6, low_open=True, smallest=1e-3, unit=' s'),
                    default=1.0, metavar='S',
                    help='longest time between flushes: the most a killed recorder loses (default: 1.0 s)')
     p.add_argument('--use-sim-time', action='store_true',
@@ -360,7 +361,7 @@ def _record_parser(sub: Any) -> None:
     p.add_argument('--namespace', default='/', help="the simulator node's namespace (default: /)")
     p.add_argument('--node', default=config.NODE_NAME,
                    help=f"the simulator node's name, for its parameters and ~/ topics (default: {config.NODE_NAME})")
-    p.add_argument('--duration', type=_number('--duration', low=0.0, high=1.0e9, low_open=True, unit=' s'),
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=1.0e9, low_open=True, smallest=1e-3, unit=' s'),
                    default=None, metavar='S', help='stop after S seconds (wall time)')
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
     p.add_argument('--recover', type=Path, default=None, metavar='BAG',
@@ -409,20 +410,20 @@ def _play_parser(sub: Any) -> None:
         'or Enter when stdin is a terminal.',
     )
     p.add_argument('bag', type=Path, help='the bag (directory, or a .mcap or .db3 file)')
-    p.add_argument('-r', '--rate', type=_number('--rate', low=0.0, high=1.0e6, low_open=True), default=1.0,
+    p.add_argument('-r', '--rate', type=_number('--rate', low=0.0, high=1.0e6, low_open=True, smallest=1e-3), default=1.0,
                    help='playback speed factor (default: 1)')
     p.add_argument('-l', '--loop', action='store_true', help='play again and again until stopped')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC', help='play only these topics')
     p.add_argument('-m', '--remap', nargs='+', action='extend', default=[], metavar='FROM:=TO',
                    help='publish topic FROM of the bag as TO')
-    p.add_argument('--clock', nargs='?', type=_number('--clock', low=0.0, high=1.0e4, low_open=True, unit=' Hz'),
+    p.add_argument('--clock', nargs='?', type=_number('--clock', low=0.0, high=1.0e4, low_open=True, smallest=1e-3, unit=' Hz'),
                    const=DEFAULT_CLOCK_HZ, default=None, metavar='HZ',
                    help=f'publish /clock with the bag time at HZ (default {DEFAULT_CLOCK_HZ:g} Hz)')
     p.add_argument('--start-paused', action='store_true', help='start paused; resume with ~/resume')
     p.add_argument('--start-offset', type=_number('--start-offset', low=0.0, high=1.0e9, unit=' s'), default=0.0,
                    metavar='S', help="skip the bag's first S seconds")
     p.add_argument('--playback-duration', type=_number('--playback-duration', low=0.0, high=1.0e9, low_open=True,
-                                                       unit=' s'),
+                                                       smallest=1e-3, unit=' s'),
                    default=None, metavar='S', help='play at most S seconds of the bag')
     p.add_argument('-d', '--delay', type=_number('--delay', low=0.0, high=1.0e6, unit=' s'), default=0.0, metavar='S',
                    help='wait S seconds after creating the publishers, before playing')

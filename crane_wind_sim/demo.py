@@ -172,7 +172,7 @@ def _localhost() -> Iterator[None]:
 
 
 def _check(options: DemoOptions) -> Path:
-    number('--rate', options.rate, low=0.0, high=20.0, low_open=True)
+    number('--rate', options.rate, low=0.0, high=20.0, low_open=True, smallest=1e-3)
     number('--wind-offset', options.wind_offset_s, low=0.0, high=1.0e7, unit=' s')
     if options.domain_id is not None:
         number('--domain-id', options.domain_id, low=0, high=232, integer=True)

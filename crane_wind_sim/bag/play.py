@@ -183,12 +183,14 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
     """
     bag = options.bag
     try:
-        number('rate', options.rate, low=0.0, high=1.0e6, low_open=True)
+        number('rate', options.rate, low=0.0, high=1.0e6, low_open=True, smallest=1e-3)
         if options.clock_hz is not None:
-            number('clock rate', options.clock_hz, low=0.0, high=1.0e4, low_open=True, unit=' Hz')
+            number('clock rate', options.clock_hz, low=0.0, high=1.0e4, low_open=True, smallest=1e-3,
+                   unit=' Hz')
         number('start offset', options.start_offset_s, low=0.0, high=1.0e9, unit=' s')
         if options.playback_duration_s is not None:
-            number('playback duration', options.playback_duration_s, low=0.0, high=1.0e9, low_open=True, unit=' s')
+            number('playback duration', options.playback_duration_s, low=0.0, high=1.0e9, low_open=True,
+                   smallest=1e-3, unit=' s')
         number('delay', options.delay_s, low=0.0, high=1.0e6, unit=' s')
     except NumberError as exc:
         raise BagError(str(exc)) from None

@@ -442,10 +442,11 @@ def record(
 
     """
     try:
-        number('flush interval', options.flush_interval_s, low=0.0, high=1.0e6, low_open=True, unit=' s')
+        number('flush interval', options.flush_interval_s, low=0.0, high=1.0e6, low_open=True, smallest=1e-3,
+               unit=' s')
         number('clock wait', options.clock_wait_s, low=0.0, high=1.0e6, unit=' s')
         if options.duration_s is not None:
-            number('duration', options.duration_s, low=0.0, high=1.0e9, low_open=True, unit=' s')
+            number('duration', options.duration_s, low=0.0, high=1.0e9, low_open=True, smallest=1e-3, unit=' s')
     except NumberError as exc:
         raise BagError(str(exc)) from None
     topics = tuple(options.topics) or tuple(

@@ -131,3 +131,12 @@ def test_fusion_refuses_a_reading_absurd_at_the_reference_height() -> None:
         fuse_with(w, 1, (120.0, 0.0, 0.0), 0, timeout=1.0, reference_height=50.0, exponent=0.14, profile='power_law')
     assert w.vector(1) is None
     assert horizontal_speed((3.0, 4.0, 12.0)) == 5.0
+
+
+def test_an_empty_frame_id_on_wind_velocity_is_the_world_frame() -> None:
+    """wind/velocity with header.frame_id '' reads as the world frame; another frame is refused (docs)."""
+    for frame in ('', 'world'):
+        assert wind_vector('velocity', vector_msg(3.0, -1.0, 0.5, frame), direction=0.0, frame_id='world') == (
+            3.0, -1.0, 0.5)
+    with pytest.raises(InputError, match="wind velocity in frame 'map'; expected 'world'"):
+        wind_vector('velocity', vector_msg(3.0, -1.0, 0.5, 'map'), direction=0.0, frame_id='world')
