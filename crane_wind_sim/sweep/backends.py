@@ -9,6 +9,7 @@ cluster), after which the sweep stops and can be resumed.
 - ProcessBackend: concurrent.futures.ProcessPoolExecutor on the local cores. Workers are forked
   from this process after it has loaded the core's compiled code, so each starts warm (forkserver,
   each worker warming itself, when this process has other threads and forking would be unsafe).
+  They die with their parent (even one killed with SIGKILL) and do not hold its directory lock.
 - DaskBackend: a dask.distributed cluster at an address (`--scheduler`); the spec is scattered
   to the workers once and each run is a task keyed by the spec's digest and the run's index.
 """
@@ -103,8 +104,31 @@ class SerialBackend:
         """Nothing to stop."""
 
 
-def _worker_init(warm: bool) -> None:
+PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal the calling process gets when its parent dies (Linux)."""
+
+
+def die_with_parent(parent: int | None) -> None:
+    """Have the kernel SIGKILL this process when its parent dies (Linux; elsewhere nothing).
+
+    A sweep killed with SIGKILL cannot stop its pool: without this its workers would live on,
+    taking cores. parent is the pid this process was forked from: if it is already gone (it died
+    before the call), exit at once.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
+
+
+def _worker_init(warm: bool, parent: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops the pool
+    die_with_parent(parent)
     if warm:
         warm_up()
 
@@ -124,7 +148,7 @@ class ProcessBackend:
         self.description = f'{workers} local worker process{"es" if workers != 1 else ""} ({method})'
         self._pool = cf.ProcessPoolExecutor(
             max_workers=workers, mp_context=multiprocessing.get_context(method),
-            initializer=_worker_init, initargs=(not fork,),
+            initializer=_worker_init, initargs=(not fork, os.getpid() if fork else None),
         )
 
     def submit(self, run: RunDef) -> cf.Future[RunResult]:

@@ -9,6 +9,7 @@ alone, sorted by run index, so they do not depend on where or in which order the
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -76,8 +77,24 @@ class _Progress:
         self.report(f'{self.done}/{self.total} runs{failed}, {rate:.2f} runs/s{eta}')
 
 
+_HELD: set[IO[str]] = set()
+"""The lock files this process holds: a forked child closes its copies, so it never holds a lock."""
+
+
+def _release_in_child() -> None:
+    for f in list(_HELD):
+        f.close()  # the child's copy only: the parent's descriptor keeps the flock
+    _HELD.clear()
+
+
+os.register_at_fork(after_in_child=_release_in_child)
+
+
 def _lock(out: Path) -> IO[str]:
-    """Return the open lock file of a sweep directory, held until it is closed.
+    """Return the open lock file of a sweep directory, held until it is closed (_unlock).
+
+    A flock belongs to the open file, which a forked worker shares: each forked child closes its
+    copy at once, so only this process holds the lock and a killed sweep leaves it free.
 
     Raises:
         SweepError: Another sweep holds it.
@@ -93,7 +110,13 @@ def _lock(out: Path) -> IO[str]:
         f.close()
         msg = f'{out}: another sweep is running in this directory'
         raise SweepError(msg) from None
+    _HELD.add(f)
     return f
+
+
+def _unlock(f: IO[str]) -> None:
+    _HELD.discard(f)
+    f.close()
 
 
 def _start(spec: SweepSpec, out: Path, *, fresh: bool) -> Journal:
@@ -157,7 +180,7 @@ def run_sweep(
         return _run(spec, out, began, say, _Options(workers, scheduler, in_process, fresh, retry_failed, plots,
                                                     progress_interval, on_result))
     finally:
-        lock.close()
+        _unlock(lock)
 
 
 class _Options(NamedTuple):

@@ -129,6 +129,56 @@ def test_ctrl_c_on_the_command_line_then_resume(tmp_path: Path, capsys: pytest.C
     assert _table(out) == _table(tmp_path / 'reference')
 
 
+def _children(pid: int) -> set[int]:
+    """Return the pids of a process's children (Linux /proc)."""
+    out: set[int] = set()
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        out |= {int(x) for x in (task / 'children').read_text().split()}
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    return state != 'Z'
+
+
+@pytest.mark.skipif(not Path('/proc/self/task').exists(), reason='needs Linux /proc')
+def test_sigkill_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """SIGKILL to `crane-wind-sim sweep`: its workers die with it, the lock is free, the same command resumes."""
+    doc = small(runs=6, duration=20.0)  # 12 runs of ~0.1 s: most still to do when the first ends
+    spec_path = write_spec(tmp_path / 'spec.yaml', doc)
+    out = tmp_path / 'out'
+    args = ['sweep', str(spec_path), '--out', str(out), '--workers', '2', '--no-plots']
+    journal = out / JOURNAL
+    proc = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim', *args], stdin=subprocess.DEVNULL,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: set[int] = set()
+    try:
+        deadline = time.monotonic() + 60.0
+        while not (journal.exists() and journal.read_text().strip()):  # the first run has finished
+            assert proc.poll() is None and time.monotonic() < deadline, 'the sweep ended or hung before its first run'
+            time.sleep(0.01)
+        workers = _children(proc.pid)
+        proc.kill()
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert len(workers) >= 2  # the pool's workers (and multiprocessing's resource tracker, if any)
+    deadline = time.monotonic() + 30.0
+    while any(_alive(w) for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert [w for w in workers if _alive(w)] == []
+    done = len(journal.read_text().splitlines())
+    assert 1 <= done < 12
+    assert main(args) == 0  # not "another sweep is running in this directory"
+    assert f'resuming: {done} of 12 runs already done' in capsys.readouterr().err
+    assert len(journal.read_text().splitlines()) == 12
+
+
 # Dask last: a LocalCluster leaves threads in this process, after which local pools use forkserver.
 
 
