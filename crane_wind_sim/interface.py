@@ -11,10 +11,10 @@ from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
-from .bag.typestore import jazzy_typestore
 
 from .core import JOINT_NAMES, InputError, Simulation, Snapshot
 from .core.rotation import quat_to_matrix
+from .typestore import jazzy_typestore
 
 TYPESTORE = jazzy_typestore()
 _T = TYPESTORE.types

@@ -7,7 +7,6 @@ input bags (see bags/README.md).
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
@@ -71,7 +70,8 @@ CRANE_WIND_PEAK = 18.0
 """The crane cycle's wind is the record scaled so that its peak between 10 and 30 s is this, m/s."""
 
 
-def _name(key: str) -> str:
+def topic_name(key: str) -> str:
+    """Return the topic of an input (an interface.INPUTS key) in the root namespace."""
     return resolve(INPUTS[key].name)
 
 
@@ -123,39 +123,3 @@ def crane_cycle_wind(toa5: str | Path, duration: float = 40.0) -> tuple[list[Inp
         for ti, s in zip(t[window], speed[window])
     ]
     return out, scale
-
-
-def _write_inputs(path: Path, messages: list[InputMessage], custom: dict[str, str]) -> None:
-    from .bag import BagWriter
-
-    with BagWriter(path, storage='mcap', custom_data=custom, overwrite=True) as writer:
-        keys = sorted({m.key for m in messages})
-        for key in keys:
-            writer.add_topic(_name(key), INPUTS[key].msgtype)
-        for m in sorted(messages, key=lambda m: m.time_ns):
-            writer.write(_name(m.key), m.time_ns, m.msg)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Rewrite the scenarios' input bags."""
-    parser = argparse.ArgumentParser(prog='python -m crane_wind_sim.scenarios', description=main.__doc__)
-    parser.add_argument('--wind-data', required=True, help='the TOA5 anemometer record')
-    parser.add_argument('--out', default='bags', help='directory of the bags (default: bags)')
-    args = parser.parse_args(argv)
-    out = Path(args.out)
-    tunnel = SCENARIOS['paper-wind-tunnel']
-    _write_inputs(out / tunnel.inputs_bag, wind_tunnel_inputs(tunnel.duration),
-                  {'crane_wind_sim.scenario': tunnel.name})
-    cycle = SCENARIOS['paper-crane-cycle']
-    wind, scale = crane_cycle_wind(args.wind_data, cycle.duration)
-    _write_inputs(
-        out / cycle.inputs_bag, wind + crane_cycle_commands(cycle.duration),
-        {'crane_wind_sim.scenario': cycle.name, 'crane_wind_sim.wind_scale': f'{scale:.6f}',
-         'crane_wind_sim.wind_source': f'{Path(args.wind_data).name} from t = {CRANE_WIND_START_S} s'},
-    )
-    print(f'wrote {out / tunnel.inputs_bag} and {out / cycle.inputs_bag} (wind scale {scale:.4f})')
-    return 0
-
-
-if __name__ == '__main__':
-    raise SystemExit(main())

@@ -1,22 +1,7 @@
-"""The ROS 2 Jazzy message types that bags are written and read with."""
+"""The ROS 2 Jazzy message types that bags are written and read with (crane_wind_sim.typestore)."""
 
 from __future__ import annotations
 
-from functools import cache
-from typing import TYPE_CHECKING
+from ..typestore import jazzy_typestore
 
-from rosbags.typesys import Stores, get_typestore
-
-if TYPE_CHECKING:
-    from rosbags.typesys.store import Typestore
-
-
-@cache
-def jazzy_typestore() -> Typestore:
-    """Return the shared rosbags typestore of ROS 2 Jazzy message types.
-
-    Returns:
-        The typestore; build messages with ``jazzy_typestore().types['std_msgs/msg/Float64']``.
-
-    """
-    return get_typestore(Stores.ROS2_JAZZY)
+__all__ = ['jazzy_typestore']

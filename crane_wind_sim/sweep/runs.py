@@ -17,10 +17,20 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .. import config
-from .spec import SWEEP_SPECS, Choice, Distribution, Fixed, Grid, SweepSpec
+from .spec import SWEEP_SPECS, Choice, Distribution, SweepSpec, Values, node_values, point_indices, point_values
 
-Values = tuple[tuple[str, Any], ...]
+__all__ = [
+    'RunDef',
+    'Values',
+    'describe',
+    'node_values',
+    'point_indices',
+    'point_values',
+    'run_def',
+    'run_defs',
+    'run_seed',
+    'sweep_values',
+]
 
 
 class RunDef(NamedTuple):
@@ -59,28 +69,6 @@ def _draw(form: Choice | Distribution, rng: np.random.Generator) -> Any:
     return float(b * rng.weibull(a))
 
 
-def point_indices(spec: SweepSpec, point: int) -> tuple[int, ...]:
-    """Return the index along each grid axis of a grid point."""
-    sizes = [len(f.values) for _, f in spec.axes]
-    out = []
-    for size in reversed(sizes):
-        point, k = divmod(point, size)
-        out.append(k)
-    return tuple(reversed(out))
-
-
-def point_values(spec: SweepSpec, point: int) -> Values:
-    """Return (name, value) of the fixed and grid parameters at a grid point, in the spec's order."""
-    indices = iter(point_indices(spec, point))
-    out = []
-    for name, form in spec.parameters:
-        if isinstance(form, Fixed):
-            out.append((name, form.value))
-        elif isinstance(form, Grid):
-            out.append((name, form.values[next(indices)]))
-    return tuple(out)
-
-
 def run_def(spec: SweepSpec, index: int) -> RunDef:
     """Return run index of the sweep.
 
@@ -105,15 +93,6 @@ def run_defs(spec: SweepSpec, indices: Iterator[int] | None = None) -> Iterator[
     """Yield the runs of the sweep (all, in order, by default)."""
     for i in indices if indices is not None else range(spec.total):
         yield run_def(spec, i)
-
-
-def node_values(spec: SweepSpec, values: Values) -> dict[str, Any]:
-    """Return the node's parameters of a run: the base with the run's own node parameters on top."""
-    out = dict(spec.base)
-    for name, value in values:
-        if name in config.SPECS:
-            out[name] = value
-    return out
 
 
 def sweep_values(values: Values) -> dict[str, Any]:

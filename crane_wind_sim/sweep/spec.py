@@ -543,10 +543,45 @@ def _records(ctx: _Ctx, parameters: tuple[tuple[str, Form], ...], base_dir: Path
     return tuple(out)
 
 
+# The grid points of a spec (runs.py builds the runs on them) ------------------------------
+
+Values = tuple[tuple[str, Any], ...]
+"""(name, value) of a run's or a grid point's parameters, in the spec's order."""
+
+
+def point_indices(spec: SweepSpec, point: int) -> tuple[int, ...]:
+    """Return the index along each grid axis of a grid point."""
+    sizes = [len(f.values) for _, f in spec.axes]
+    out = []
+    for size in reversed(sizes):
+        point, k = divmod(point, size)
+        out.append(k)
+    return tuple(reversed(out))
+
+
+def point_values(spec: SweepSpec, point: int) -> Values:
+    """Return (name, value) of the fixed and grid parameters at a grid point, in the spec's order."""
+    indices = iter(point_indices(spec, point))
+    out = []
+    for name, form in spec.parameters:
+        if isinstance(form, Fixed):
+            out.append((name, form.value))
+        elif isinstance(form, Grid):
+            out.append((name, form.values[next(indices)]))
+    return tuple(out)
+
+
+def node_values(spec: SweepSpec, values: Values) -> dict[str, Any]:
+    """Return the node's parameters of a run: the base with the run's own node parameters on top."""
+    out = dict(spec.base)
+    for name, value in values:
+        if name in config.SPECS:
+            out[name] = value
+    return out
+
+
 def _check_points(ctx: _Ctx, spec: SweepSpec) -> None:
     """Build the node parameters of every grid point once, so that a bad combination fails now."""
-    from .runs import node_values, point_values
-
     for point in range(spec.points):
         values = point_values(spec, point)
         try:
