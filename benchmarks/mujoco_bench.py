@@ -51,13 +51,13 @@ from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
+from reference import TOLERANCES, Run, Scenario, best_of, load_scenario, max_distance, reference, trajectory
 
 from crane_wind_sim import config
 from crane_wind_sim.core import SimParams
 from crane_wind_sim.core.crane import boom_tip
 from crane_wind_sim.core.jit import jit
 from crane_wind_sim.offline import InputMessage
-from reference import TOLERANCES, Run, Scenario, best_of, load_scenario, max_distance, reference, trajectory
 
 ROPE_MASS = 1e-6
 """Mass of the rope capsule, kg (MuJoCo needs some; it moves the load by ~1e-8 m)."""
@@ -122,7 +122,7 @@ def check_supported(params: SimParams) -> None:
     if params.aero.profile != 'none':
         unsupported.append(f'wind.profile = {params.aero.profile!r} (only none)')
     if params.aero.relative_velocity:
-        unsupported.append('aero.relative_velocity = true (only the paper\'s v_r = W)')
+        unsupported.append("aero.relative_velocity = true (only the paper's v_r = W)")
     init = params.initial
     if any(init.rope_angles) or any(init.bryant_angles) or any(init.angular_velocity):
         unsupported.append('a start off the hanging rest (initial.*)')
@@ -418,7 +418,7 @@ def main() -> None:
           f'target: centre of mass within {args.target:g} m of the reference, largest over the run')
     print()
     errs = [max_distance(bench.run(CONFIGS[0], n, dalembert=False).positions, ref_pos) for n in (1, 10)]
-    print(f'check: without the d\'Alembert force -m a_tip the mocap model converges elsewhere: '
+    print(f"check: without the d'Alembert force -m a_tip the mocap model converges elsewhere: "
           f'max CoM err {errs[0]:.3g} m at h = {bench.dt * 1e3:g} ms, {errs[1]:.3g} m at h = {bench.dt * 1e2:g} ms')
 
     hits: list[tuple[Config, Row]] = []
@@ -442,7 +442,7 @@ def main() -> None:
             hits.append((cfg, hit))
 
     print()
-    print(f'the core (core_bench\'s settings), best of {repeat}')
+    print(f"the core (core_bench's settings), best of {repeat}")
     print(f'{"rtol":>8} {"atol":>8} {"wall s":>8} {"x real time":>12} {"max CoM err m":>14}')
     core: list[tuple[float, Run, float]] = []
     for rtol, atol in TOLERANCES:
@@ -459,7 +459,7 @@ def main() -> None:
     rtol, best, best_err = min(within, key=lambda c: c[1].wall)
 
     print()
-    print(f'at {args.target:g} m: the largest MuJoCo step within it against the core\'s fastest setting '
+    print(f"at {args.target:g} m: the largest MuJoCo step within it against the core's fastest setting "
           f'within it (best of {repeat})')
     print(f'{"":37} {"step":>10} {"wall s":>8} {"x real time":>12} {"max CoM err m":>14} '
           f'{"wall / core":>12} {"mj_step alone s":>16} {"alone / core":>13}')

@@ -64,7 +64,7 @@ class _Layout:
         return self
 
     def zeros(self, n: int) -> _Layout:
-        """n doubles that are always 0.0."""
+        """N doubles that are always 0.0."""
         self._pad(8)
         self._put(bytes(8 * n))
         return self
@@ -127,7 +127,7 @@ class OutputEncoder:
     def encode(self, snap: Snapshot, key: str) -> bytes:
         """Return the CDR bytes of output key (an interface.OUTPUTS key) for a snapshot."""
         t = snap.time_ns
-        if key == 'pose' or key == 'odom':
+        if key in ('pose', 'odom'):
             w, x, y, z = snap.orientation
             pose = (*snap.position, x, y, z, w)
             if key == 'pose':

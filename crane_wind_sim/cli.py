@@ -91,7 +91,8 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
                    help='parameter override, as ros2 run ... -p NAME:=VALUE; repeatable')
     p.add_argument('--inputs', action='append', type=Path, default=[], metavar='BAG',
                    help='bag of wind and joint-command messages on the input topics, repeatable')
-    p.add_argument('--duration', type=_number('--duration', low=0.0, high=DURATION_LIMIT_S, low_open=True, smallest=1e-3, unit=' s'),
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=DURATION_LIMIT_S, low_open=True,
+                                              smallest=1e-3, unit=' s'),
                    default=None, metavar='S', help='sim seconds')
     p.add_argument('--out', type=Path, default=None, metavar='BAG', help='output bag (default: out/<scenario>)')
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
@@ -274,7 +275,8 @@ def _demo_parser(sub: Any) -> None:
     p.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     p.add_argument('--offline', action='store_true',
                    help='simulate the paper-crane-cycle scenario offline and plot it (no ROS graph)')
-    p.add_argument('--rate', type=_number('--rate', low=0.0, high=20.0, low_open=True, smallest=1e-3), default=1.0, metavar='X',
+    p.add_argument('--rate', type=_number('--rate', low=0.0, high=20.0, low_open=True, smallest=1e-3),
+                   default=1.0, metavar='X',
                    help="the node's real-time factor and the player's rate (default: 1, real time)")
     p.add_argument('--wind-bag', type=Path, default=None, metavar='BAG',
                    help='wind bag to replay (default: the shipped anemometer_2012_06_07_crane_gusts)')
@@ -283,7 +285,8 @@ def _demo_parser(sub: Any) -> None:
                    help=f'where the wind starts in the bag, s (default: {WIND_OFFSET_S:g}, gusts to 18 m/s)')
     p.add_argument('--anti-sway', action='store_true',
                    help='put the anti_sway controller between the cycle and the crane (shaped slew)')
-    p.add_argument('--domain-id', type=_number('--domain-id', low=0, high=232, integer=True), default=None, metavar='ID',
+    p.add_argument('--domain-id', type=_number('--domain-id', low=0, high=232, integer=True), default=None,
+                   metavar='ID',
                    help='ROS domain (default: ROS_DOMAIN_ID if set, else a free one, printed)')
 
 
@@ -350,7 +353,8 @@ def _record_parser(sub: Any) -> None:
     p.add_argument('-o', '--output', '--out', type=Path, default=None, metavar='BAG', dest='output',
                    help='bag directory (default: rosbag2_YYYY_MM_DD-HH_MM_SS)')
     p.add_argument('-s', '--storage', choices=('mcap', 'sqlite3'), default='mcap')
-    p.add_argument('--flush-interval', type=_number('--flush-interval', low=0.0, high=1.0e6, low_open=True, smallest=1e-3, unit=' s'),
+    p.add_argument('--flush-interval', type=_number('--flush-interval', low=0.0, high=1.0e6, low_open=True,
+                                                    smallest=1e-3, unit=' s'),
                    default=1.0, metavar='S',
                    help='longest time between flushes: the most a killed recorder loses (default: 1.0 s)')
     p.add_argument('--use-sim-time', action='store_true',
@@ -361,7 +365,8 @@ def _record_parser(sub: Any) -> None:
     p.add_argument('--namespace', default='/', help="the simulator node's namespace (default: /)")
     p.add_argument('--node', default=config.NODE_NAME,
                    help=f"the simulator node's name, for its parameters and ~/ topics (default: {config.NODE_NAME})")
-    p.add_argument('--duration', type=_number('--duration', low=0.0, high=1.0e9, low_open=True, smallest=1e-3, unit=' s'),
+    p.add_argument('--duration', type=_number('--duration', low=0.0, high=1.0e9, low_open=True, smallest=1e-3,
+                                              unit=' s'),
                    default=None, metavar='S', help='stop after S seconds (wall time)')
     p.add_argument('--overwrite', action='store_true', help='replace an existing bag')
     p.add_argument('--recover', type=Path, default=None, metavar='BAG',
@@ -410,13 +415,15 @@ def _play_parser(sub: Any) -> None:
         'or Enter when stdin is a terminal.',
     )
     p.add_argument('bag', type=Path, help='the bag (directory, or a .mcap or .db3 file)')
-    p.add_argument('-r', '--rate', type=_number('--rate', low=0.0, high=1.0e6, low_open=True, smallest=1e-3), default=1.0,
+    p.add_argument('-r', '--rate', type=_number('--rate', low=0.0, high=1.0e6, low_open=True, smallest=1e-3),
+                   default=1.0,
                    help='playback speed factor (default: 1)')
     p.add_argument('-l', '--loop', action='store_true', help='play again and again until stopped')
     p.add_argument('--topics', nargs='+', default=[], metavar='TOPIC', help='play only these topics')
     p.add_argument('-m', '--remap', nargs='+', action='extend', default=[], metavar='FROM:=TO',
                    help='publish topic FROM of the bag as TO')
-    p.add_argument('--clock', nargs='?', type=_number('--clock', low=0.0, high=1.0e4, low_open=True, smallest=1e-3, unit=' Hz'),
+    p.add_argument('--clock', nargs='?',
+                   type=_number('--clock', low=0.0, high=1.0e4, low_open=True, smallest=1e-3, unit=' Hz'),
                    const=DEFAULT_CLOCK_HZ, default=None, metavar='HZ',
                    help=f'publish /clock with the bag time at HZ (default {DEFAULT_CLOCK_HZ:g} Hz)')
     p.add_argument('--start-paused', action='store_true', help='start paused; resume with ~/resume')
@@ -459,7 +466,7 @@ def _validate_parser(sub: Any) -> None:
     from .bag.validate import DEFAULT_TOLERANCE_PCT, TIME_BASES
 
     p = sub.add_parser(
-        'validate', help="re-simulate a bag from its inputs and compare with its recorded outputs",
+        'validate', help='re-simulate a bag from its inputs and compare with its recorded outputs',
         description='Re-simulate from the inputs in the bag with the parameters recorded in it (then '
         '--params and -p on top), compare with the recorded load/pose (or --reference), rope/tension and '
         "joint_states, print RMS and maximum errors and the percentage variation of X (the paper's "
@@ -521,9 +528,9 @@ def _sweep_parser(sub: Any) -> None:
     p.add_argument('--workers', type=_number('--workers', low=1, high=4096, integer=True), default=None, metavar='N',
                    help='local worker processes (default: every core; 1 runs in this process)')
     p.add_argument('--scheduler', default=None, metavar='ADDRESS',
-                   help="run on the dask.distributed cluster whose scheduler is at ADDRESS (tcp://host:8786); "
-                   "its workers need crane_wind_sim installed (and --nthreads 1: a run holds the GIL)")
-    p.add_argument('--fresh', action='store_true', help="discard the results already in --out and start over")
+                   help='run on the dask.distributed cluster whose scheduler is at ADDRESS (tcp://host:8786); '
+                   'its workers need crane_wind_sim installed (and --nthreads 1: a run holds the GIL)')
+    p.add_argument('--fresh', action='store_true', help='discard the results already in --out and start over')
     p.add_argument('--retry-failed', action='store_true', help='run again the runs that failed before')
     p.add_argument('--no-plots', action='store_true', help='draw no plots')
     p.add_argument('--dry-run', action='store_true', help='check the spec and list its runs; run nothing')
@@ -545,8 +552,8 @@ def sweep(args: argparse.Namespace) -> int:
         axes = ', '.join(f'{n} ({len(f.values)})' for n, f in spec.axes) or 'none'
         print(f'{spec.name}: {spec.total} runs = {spec.points} grid points x {spec.runs}; axes: {axes}; '
               f'{spec.warmup:g} s warm-up + {spec.duration:g} s each; digest {spec.digest[:16]}')
-        for run in run_defs(spec, iter(range(min(spec.total, 10)))):
-            print(f'  run {run.number}: {describe(run)}')
+        for listed in run_defs(spec, iter(range(min(spec.total, 10)))):
+            print(f'  run {listed.number}: {describe(listed)}')
         if spec.total > 10:
             print(f'  ... {spec.total - 10} more')
         return 0

@@ -145,10 +145,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               "What a stale wind does: 'hold' the last value or fall to 'zero'.",
               choices=('hold', 'zero')),
     ParamSpec('safety.chart_wind_speed', 'double', 9.0,
-              'EN 13000: the load chart\'s permissible 3-second gust v_max for the configuration, m/s.',
+              "EN 13000: the load chart's permissible 3-second gust v_max for the configuration, m/s.",
               low=0.0, high=100.0),
     ParamSpec('safety.wind_coefficient', 'double', 0.0,
-              'EN 13000: the load\'s wind coefficient c_W (A_W = A_P c_W); 0 = load.drag_coefficient.',
+              "EN 13000: the load's wind coefficient c_W (A_W = A_P c_W); 0 = load.drag_coefficient.",
               low=0.0, high=10.0),
     ParamSpec('safety.projected_area', 'double', 0.0,
               "EN 13000: the load's projected area A_P, m^2; 0 = the box's largest area across a "
@@ -211,11 +211,11 @@ class _Loader(yaml.SafeLoader):
 _Loader.add_implicit_resolver(
     'tag:yaml.org,2002:float',
     re.compile(
-        r'''^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
         |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
         |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
         |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$''',
+        |\.(?:nan|NaN|NAN))$""",
         re.VERBOSE,
     ),
     list('-+0123456789.'),
@@ -224,14 +224,15 @@ _Loader.add_implicit_resolver(
 
 def load_yaml(text: str) -> Any:
     """Return the YAML document in text, typed as the ROS 2 parameter parser types it."""
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    return yaml.load(text, Loader=_Loader)
 
 
 _PASSTHROUGH_PREFIXES = ('qos_overrides.',)
 _PASSTHROUGH_NAMES = ('use_sim_time',)
 
 
-def _kind_of(value: Any) -> str:
+def kind_of(value: Any) -> str:
+    """Return the ROS parameter type a value has when read as ROS reads it ('double', 'string_array', ...)."""
     if isinstance(value, bool):
         return 'bool'
     if isinstance(value, int):
@@ -253,6 +254,9 @@ def _kind_of(value: Any) -> str:
     return type(value).__name__
 
 
+_kind_of = kind_of  # its former, private name
+
+
 def check_value(name: str, value: Any) -> Any:
     """Return value if it suits the parameter called name.
 
@@ -265,7 +269,7 @@ def check_value(name: str, value: Any) -> Any:
     if spec is None:
         msg = f'unknown parameter {name!r}'
         raise ParameterError(msg)
-    kind = _kind_of(value)
+    kind = kind_of(value)
     if spec.kind.endswith('_array') and isinstance(value, (list, tuple)) and not value:
         kind = spec.kind
     if kind != spec.kind:
@@ -278,7 +282,7 @@ def check_value(name: str, value: Any) -> Any:
         for i, x in enumerate(value):
             check_double(spec, f'{name}[{i}]', x)
     if spec.kind == 'integer' and (
-        spec.low is not None and value < spec.low or spec.high is not None and value > spec.high
+        (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high)
     ):
         msg = f'parameter {name!r} = {value!r} is outside [{spec.low:g}, {spec.high:g}]'
         raise ParameterError(msg)

@@ -116,7 +116,8 @@ class _Probe:
         def on_clock(msg: Any) -> None:
             self.clock_ns = msg.clock.sec * _S + msg.clock.nanosec
 
-        self.node.create_subscription(Clock, '/clock', on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(Clock, '/clock', on_clock, qos)
 
     def spin(self) -> None:
         self.executor.spin_once(timeout_sec=0.05)
@@ -309,8 +310,8 @@ def summary(result: DemoResult) -> list[str]:
         f'bag          {result.bag}  (recorded from the live node; Foxglove opens it, ros2 bag play plays it)',
         f'plots        {result.plots[0].parent}  ({len(result.plots)} PNGs: the load path, time series)'
         if result.plots else 'plots        none',
-        f'validation   {result.validation}  ({"passed" if result.passed else "FAILED"} at '
-        f'{DEMO_TOLERANCE_PCT:g} %: the bag re-simulated offline from its inputs, overlays)',
+        (f'validation   {result.validation}  ({"passed" if result.passed else "FAILED"} at '
+         f'{DEMO_TOLERANCE_PCT:g} %: the bag re-simulated offline from its inputs, overlays)'),
         f'logs         {result.logs}  (one per process)',
         f'took {result.wall_s:.0f} s on ROS domain {result.domain_id}',
     ]

@@ -177,7 +177,7 @@ def deserialize(data: bytes, msgtype: str) -> Any:
     """
     try:
         return TYPESTORE.deserialize_cdr(data, msgtype)
-    except Exception as exc:  # rosbags raises assorted errors on malformed CDR
+    except Exception as exc:  # noqa: BLE001 - rosbags raises assorted errors on malformed CDR
         msg = f'malformed {msgtype} message ({len(data)} bytes): {exc}'
         raise InputError(msg) from None
 

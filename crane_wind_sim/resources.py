@@ -20,7 +20,7 @@ def share_dir() -> Path:
         from ament_index_python.packages import get_package_share_directory
 
         return Path(get_package_share_directory('crane_wind_sim'))
-    except Exception:  # not installed through ament: fall back to the prefix layout
+    except Exception:  # noqa: BLE001 - not installed through ament: fall back to the prefix layout
         prefix = Path(__file__).resolve().parents[4]
         return prefix / 'share' / 'crane_wind_sim'
 

@@ -115,7 +115,7 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
     [
         ('missing_bag', r'nope'),
         ('corrupt_bag', r'in: cannot open bag'),
-        ('wrong_type', r"/wind/speed.*std_msgs/msg/String.*std_msgs/msg/Float64"),
+        ('wrong_type', r'/wind/speed.*std_msgs/msg/String.*std_msgs/msg/Float64'),
         ('nan_message', r'wind/speed at t = 0\.2 s: wind speed is not finite'),
         ('unknown_param', r"unknown parameter 'load\.colour'"),
         ('bad_duration', r'--duration must be in'),

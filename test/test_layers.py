@@ -106,7 +106,7 @@ GRAPH = {m: _imports(m) for m in MODULES}
 
 
 def _group(module: str) -> str:
-    return module.split('.')[0]
+    return module.split('.', maxsplit=1)[0]
 
 
 def _violations() -> list[str]:

@@ -29,15 +29,15 @@ POSITIONALS = {'play': [str(BAG)], 'plot': [str(BAG)], 'validate': [str(BAG)], '
 
 
 def _subcommands() -> dict[str, argparse.ArgumentParser]:
-    parser = cli._parser()  # noqa: SLF001 - the parser is what is under test
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))  # noqa: SLF001
+    parser = cli._parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     return dict(sub.choices)
 
 
 def _numeric_options() -> list[tuple[str, str]]:
     out = []
     for name, parser in sorted(_subcommands().items()):
-        for action in parser._actions:  # noqa: SLF001
+        for action in parser._actions:
             if action.option_strings and hasattr(action.type, 'bounds'):
                 out.append((name, action.option_strings[-1]))
     return out
@@ -48,7 +48,7 @@ OPTIONS = _numeric_options()
 
 def _parse(command: str, option: str, text: str, capsys: pytest.CaptureFixture[str]) -> tuple[int, list[str]]:
     """Parse `command POSITIONALS option=text`; return (exit code, 0 if parsed, and stderr's lines)."""
-    parser = cli._parser()  # noqa: SLF001
+    parser = cli._parser()
     try:
         parser.parse_args([command, *POSITIONALS.get(command, []), f'{option}={text}'])
     except SystemExit as exc:
@@ -58,7 +58,7 @@ def _parse(command: str, option: str, text: str, capsys: pytest.CaptureFixture[s
 
 def test_every_numeric_option_is_checked() -> None:
     """No option of any subcommand reads a bare float or int: each goes through core.checks.number()."""
-    bare = [(name, a.option_strings[-1]) for name, p in _subcommands().items() for a in p._actions  # noqa: SLF001
+    bare = [(name, a.option_strings[-1]) for name, p in _subcommands().items() for a in p._actions
             if a.type in (float, int)]
     assert bare == []
     assert len(OPTIONS) >= 14  # simulate, demo, record, play, validate and sweep have numeric options

@@ -36,7 +36,7 @@ def install(colcon_install: Path) -> Path:
 
 def test_package_xml_matches_setup_py() -> None:
     """package.xml is format 3, ament_python, and agrees with setup.py on name and version."""
-    root = ET.parse(ROOT / 'package.xml').getroot()  # noqa: S314 - our own file
+    root = ET.parse(ROOT / 'package.xml').getroot()
     name, version, license_ = setup_metadata('name', 'version', 'license')
 
     assert root.tag == 'package'

@@ -23,14 +23,14 @@ from .typestore import jazzy_typestore
 from .writer import STATE_KEY, BagWriter, Storage
 
 __all__ = [
+    'DEFAULT_QOS',
+    'STATE_KEY',
     'BagError',
     'BagInfo',
     'BagMessage',
     'BagPath',
     'BagWriter',
-    'DEFAULT_QOS',
     'RawMessage',
-    'STATE_KEY',
     'Storage',
     'TopicInfo',
     'bag_info',

@@ -49,9 +49,9 @@ from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
-from ..interface import OUTPUTS, input_topics, resolve
 from ..core.checks import NumberError, number
 from ..errors import one_line
+from ..interface import OUTPUTS, input_topics, resolve
 from .errors import BagError
 from .reader import bag_info, read_messages, read_raw
 from .runtime import install_stop_signals, log_line, message_class, restore_signals

@@ -13,11 +13,10 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-
 from rosbags.rosbag2.metadata import dump_qos_v9
 
-from .errors import BagError
 from ..errors import one_line
+from .errors import BagError
 
 if TYPE_CHECKING:
     from collections.abc import Sequence

@@ -60,9 +60,9 @@ from rclpy.validate_node_name import validate_node_name
 from rosgraph_msgs.msg import Clock
 
 from .. import __version__, config
-from ..interface import INPUTS, OUTPUTS, resolve
 from ..core.checks import NumberError, number
 from ..errors import one_line
+from ..interface import INPUTS, OUTPUTS, resolve
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals

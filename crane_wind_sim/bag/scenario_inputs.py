@@ -1,6 +1,6 @@
 """Rewrite the built-in scenarios' input bags from their definitions in crane_wind_sim.scenarios.
 
-    python -m crane_wind_sim.bag.scenario_inputs --wind-data TOA5 --out bags
+python -m crane_wind_sim.bag.scenario_inputs --wind-data TOA5 --out bags
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from .writer import BagWriter
 
 
 def write_inputs(path: Path, messages: list[InputMessage], custom: dict[str, str]) -> None:
+    """Write messages (of the input topics) to an MCAP bag at path, replacing it, with custom metadata."""
     with BagWriter(path, storage='mcap', custom_data=custom, overwrite=True) as writer:
         keys = sorted({m.key for m in messages})
         for key in keys:

@@ -17,8 +17,8 @@ from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
-from .errors import BagError
 from ..errors import one_line
+from .errors import BagError
 from .qos import DEFAULT_QOS, parse_qos
 from .typestore import jazzy_typestore
 

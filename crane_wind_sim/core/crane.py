@@ -1,7 +1,7 @@
 """Crane kinematics: the boom tip (the rope's upper end) from the joints (paper section 4).
 
-    rho   = R0 + l cos(beta)
-    Gamma = (rho cos(alpha), rho sin(alpha), Z0 + l sin(beta))
+rho   = R0 + l cos(beta)
+Gamma = (rho cos(alpha), rho sin(alpha), Z0 + l sin(beta))
 """
 
 from __future__ import annotations

@@ -49,7 +49,7 @@ class StepStats(NamedTuple):
 class Integrator(Protocol):
     """What integrates y' = f(t, y) over one piece of a tick (integrate's signature)."""
 
-    def __call__(
+    def __call__(  # noqa: D102 - the class's docstring
         self,
         f: Rhs,
         t0: float,

@@ -313,10 +313,12 @@ class AntiSwayNode(Node):
         # The operator's subscription first: when an operator command and an output tick are
         # both waiting, the executor takes the command first (lockstep determinism).
         self.create_subscription(JointState, OPERATOR_TOPIC, self._on_operator, qos, raw=True)
-        self.create_subscription(JointState, 'joint_states', partial(self._on_output, 'joints', JOINT_STATE), qos, raw=True)
+        self.create_subscription(JointState, 'joint_states', partial(self._on_output, 'joints', JOINT_STATE), qos,
+                                 raw=True)
         if self._feedback:
             self.create_subscription(PoseStamped, 'load/pose', partial(self._on_output, 'pose', POSE), qos, raw=True)
-            self.create_subscription(PointStamped, 'crane/boom_tip', partial(self._on_output, 'tip', POINT), qos, raw=True)
+            self.create_subscription(PointStamped, 'crane/boom_tip', partial(self._on_output, 'tip', POINT), qos,
+                                     raw=True)
         self._publisher = self.create_publisher(JointState, COMMAND_TOPIC, qos)
         rate = f'{p.rate_hz:g} Hz' if p.rate_hz > 0.0 else 'every tick'
         feedback = f', swing feedback gain {p.swing_gain:g} 1/s' if self._feedback else ''
@@ -405,7 +407,7 @@ _DESCRIPTIONS = {
     'shaper': 'Input shaper of the slew: zvd, zv or none.',
     'damping_ratio': 'Damping ratio of the swing the shaper is tuned to.',
     'hook_to_com': "Distance from the hook to the load's centre of mass, m.",
-    'gyration_sq': "I/m of the load about its swing axis through its centre of mass, m^2 (0: point mass).",
+    'gyration_sq': 'I/m of the load about its swing axis through its centre of mass, m^2 (0: point mass).',
     'retune_tolerance': 'Re-tune the shaper when the swing frequency moves by more than this (relative).',
     'swing_gain': 'Feedback of the high-passed tangential swing offset to the slew, 1/s (0: off).',
     'swing_highpass_s': "Time constant of the swing feedback's high-pass filter, s.",

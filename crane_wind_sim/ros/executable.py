@@ -120,7 +120,7 @@ def run_simulator(args: list[str] | None = None) -> int:
     try:
         try:
             rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-        except Exception as exc:  # rcl refuses malformed --ros-args with RCLError
+        except Exception as exc:  # noqa: BLE001 - rcl refuses malformed --ros-args with RCLError
             print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
             return 2
         extra = rclpy.utilities.remove_ros_args(argv)[1:]

@@ -79,7 +79,7 @@ class Loop:
         while not self._stopping:  # a stop() after this look wakes the wait below at once
             try:
                 when = self._run_due(time.monotonic_ns())
-            except Exception as exc:  # a fault in a tick must not end the node's loop silently
+            except Exception as exc:  # noqa: BLE001 - a fault in a tick must not end the node's loop silently
                 if not self._on_error(exc):
                     return
                 when = time.monotonic_ns() + round(ERROR_PAUSE_S * 1e9)

@@ -217,7 +217,7 @@ class DaskBackend:
         try:
             self._client.wait_for_workers(1, timeout=60)
             version, jit = self._client.submit(_probe, pure=False).result(timeout=120)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - whatever the cluster raises, it cannot run the sweep
             self._client.close()
             msg = f'the workers of the Dask cluster at {address} cannot run crane_wind_sim: {type(exc).__name__}: {exc}'
             raise SweepError(msg) from None
@@ -271,7 +271,7 @@ class DaskBackend:
             return result
         except self._d.KilledWorker as exc:
             return RunResult(run.number, run.seed, 'failed', None, f'KilledWorker: {exc}')
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - the cluster's errors end the sweep, resumable
             msg = (f'the Dask cluster failed run {run.number}: {type(exc).__name__}: {exc}; '
                    'finished runs are kept: run the sweep again to resume')
             raise SweepError(msg) from None

@@ -276,7 +276,7 @@ def _execute(
                 if done and not getattr(future, 'cancelled', lambda: False)():
                     try:
                         record(run, backend.outcome(future, run))
-                    except Exception:  # stopping anyway: keep what can be kept
+                    except Exception:  # noqa: BLE001 - stopping anyway: keep what can be kept
                         continue
     progress.tick(force=True)
 

@@ -94,7 +94,8 @@ class Journal:
                 continue
             try:
                 if last:  # no newline after it: written in part when the sweep was killed
-                    raise ValueError('torn line')
+                    msg = 'torn line'
+                    raise ValueError(msg)
                 rec = json.loads(line)
                 result = RunResult(int(rec['run']), int(rec['seed']), str(rec['status']),
                                    rec.get('metrics'), str(rec.get('error', '')))

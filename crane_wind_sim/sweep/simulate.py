@@ -199,7 +199,7 @@ def execute_run(spec: SweepSpec, run: RunDef) -> RunResult:
     """Run one simulation of the sweep; return its metrics, or its failure (never raises for a failed run)."""
     try:
         metrics = simulate_run(spec, run)
-    except Exception as exc:  # a failed run is a result, reported with its parameters
+    except Exception as exc:  # noqa: BLE001 - a failed run is a result, reported with its parameters
         text = one_line(exc)
         return RunResult(run.number, run.seed, 'failed', None, f'{type(exc).__name__}: {text}')
     return RunResult(run.number, run.seed, 'ok', metrics, '')

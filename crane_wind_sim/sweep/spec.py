@@ -386,7 +386,7 @@ def _base(ctx: _Ctx, base: Any, base_dir: Path) -> dict[str, Any]:
 
 
 def _cycle(ctx: _Ctx, cycle: Any) -> tuple[Move, ...]:
-    if cycle is None or cycle == 'none' or cycle == []:
+    if cycle is None or cycle in ('none', []):
         return ()
     if cycle == 'paper':
         return PAPER_CYCLE
@@ -419,17 +419,18 @@ def _cycle(ctx: _Ctx, cycle: Any) -> tuple[Move, ...]:
 
 def _check_sweep_value(spec: ParamSpec, value: Any) -> Any:
     """Return value if it suits the sweep parameter spec (ROS typing rules); raise ParameterError."""
-    kind = config._kind_of(value)  # the same typing rules as the node's parameters
+    kind = config.kind_of(value)  # the same typing rules as the node's parameters
     if kind != spec.kind:
         hint = ' (write it with a decimal point)' if spec.kind == 'double' and kind == 'integer' else ''
         msg = f'parameter {spec.name!r} must be a {spec.kind}, got {kind} {value!r}{hint}'
         raise ParameterError(msg)
     if spec.kind == 'double':
         config.check_double(spec, spec.name, value)
-    if spec.kind == 'integer':
-        if (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high):
-            msg = f'parameter {spec.name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
-            raise ParameterError(msg)
+    if spec.kind == 'integer' and (
+        (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high)
+    ):
+        msg = f'parameter {spec.name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
+        raise ParameterError(msg)
     if spec.choices is not None and value not in spec.choices:
         msg = f'parameter {spec.name!r} must be one of {", ".join(spec.choices)}, got {value!r}'
         raise ParameterError(msg)

@@ -73,7 +73,7 @@ def test_streamed_writer_closes_on_exception_and_abort_removes(tmp_path: Path) -
     assert sorted(x.name for x in tmp_path.iterdir()) == ['rec']
 
 
-KILLED = textwrap.dedent('''
+KILLED = textwrap.dedent("""
     import os, sys
     from crane_wind_sim.bag import BagWriter, jazzy_typestore
     Float64 = jazzy_typestore().types['std_msgs/msg/Float64']
@@ -85,7 +85,7 @@ KILLED = textwrap.dedent('''
         if i == 599:
             writer.flush()
     os._exit(0)  # killed: no close
-''')
+""")
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
@@ -107,7 +107,7 @@ def test_killed_writer_keeps_what_it_flushed(tmp_path: Path, storage: str) -> No
     assert sorted(x.name for x in tmp_path.iterdir()) == ['rec']
 
 
-CUT = textwrap.dedent('''
+CUT = textwrap.dedent("""
     import os, sys
     from crane_wind_sim.bag import BagWriter, jazzy_typestore
     Float64 = jazzy_typestore().types['std_msgs/msg/Float64']
@@ -119,7 +119,7 @@ CUT = textwrap.dedent('''
         if i % 10 == 9:
             writer.flush()
     os._exit(0)
-''')
+""")
 
 
 def test_recover_keeps_complete_chunks_of_a_cut_file(tmp_path: Path) -> None:

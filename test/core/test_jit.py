@@ -12,7 +12,7 @@ import pytest
 
 from crane_wind_sim.core import jit
 
-_SCRIPT = '''
+_SCRIPT = """
 import json, math
 from crane_wind_sim.core import SimParams, Simulation
 from crane_wind_sim.core.jit import ENABLED
@@ -23,7 +23,7 @@ sim.command_velocity('luff', 0.02)
 for _ in range(150):
     snap = sim.step()
 print(json.dumps({'jit': ENABLED, 'state': sim.state.tolist(), 'tension': snap.tension}))
-'''
+"""
 
 
 def _run(no_jit: bool) -> dict:

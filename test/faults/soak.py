@@ -296,8 +296,8 @@ def run_soak(
                             f'recorder {memory[-1].recorder_mb:.1f} MB, {time.monotonic() - start:.0f} s wall')
             wall = time.monotonic() - start
             memory.append(MemorySample(ticks * DT_NS * 1e-9, rss_mb(), rss_mb(recorder.pid)))
-            if node.ticks != ticks or node._failed:  # noqa: SLF001 - the node's own count of failed ticks
-                msg = f'{node.ticks} good ticks of {ticks}, {node._failed} failed'  # noqa: SLF001
+            if node.ticks != ticks or node._failed:
+                msg = f'{node.ticks} good ticks of {ticks}, {node._failed} failed'
                 raise AssertionError(msg)
             expected = {**dict.fromkeys(OUTPUT_TOPICS, ticks), **{INPUT_TOPICS[k]: n for k, n in sent.items()}}
 

@@ -209,7 +209,7 @@ def test_stop_from_run_due_ends_the_loop_after_that_call(started) -> None:
     def plan(i: int, now: int) -> None:
         assert ready.wait(WAIT_S)
         returned.append(loop_box[0].stop())
-        return None
+        return
 
     rec = Recorder(plan)
     loop_box.append(started(rec))

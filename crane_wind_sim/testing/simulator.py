@@ -1,29 +1,4 @@
-"""A test kit for controllers against the simulator: helpers and a pytest plugin.
-
-The plugin (entry point ``pytest11``, so it is active wherever the package is installed) gives:
-
-- ``crane_sim``: a running simulator (:class:`CraneSim`) on an isolated ROS domain, lockstep and
-  in-process by default; set it up with ``@pytest.mark.crane_sim(**options)``, the keyword
-  arguments of :class:`SimOptions`.
-- ``crane_sim_factory``: ``crane_sim_factory(**options)`` starts one; called again, it closes it
-  and starts another (e.g. a run without, then one with a controller); closed at the test's end.
-- ``crane_sim_domain``: the test's domain id (set as ``ROS_DOMAIN_ID`` for the test and the
-  processes it starts, discovery limited to localhost).
-
-A :class:`CraneSim` holds a probe node of its own that publishes inputs, subscribes to the
-simulator's outputs and calls its services; it spins only inside the kit's calls (``step``,
-``run_for``, ``wait_for``, ...), and so does an in-process simulator node. Lockstep: each ``step``
-publishes the inputs that are due (``feed``), waits until the simulator has them, calls
-``~/step`` (``steps_per_call`` ticks), and waits until the outputs of the last tick (and the answer
-of every controller registered with ``sync_with``) are in. That makes a run deterministic and as
-fast as the machine. Sim time (``lockstep=False``): the node runs at ``real_time_factor`` and
-publishes ``/clock``; the kit follows ``/clock`` and publishes fed inputs when it passes them.
-
-Isolation: the domain comes from crane_wind_sim.ros.launch.isolated_domain(): an id that no
-other user of the kit on the machine holds, from ``CRANE_SIM_DOMAIN_IDS`` (default 1-101).
-
-See ``examples/test_my_controller.py`` and the README's "Testing your controller".
-"""
+"""The simulator under test: its options, and CraneSim, the handle a test drives it with."""
 
 from __future__ import annotations
 
@@ -39,11 +14,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
-import pytest
 
-from . import config, interface
-from .resources import share_path
-from .ros.launch import DOMAIN_IDS_ENV, Launched, LaunchError, LaunchTimeout, isolated_domain, wait_for
+from .. import config, interface
+from ..resources import share_path
+from ..ros.launch import Launched, isolated_domain
+from .messages import _S, Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
+from .recording import RECORD_MARK_TOPIC, RECORDER_NODE, Recording
+from .waiting import KitError, wait_for
 
 if TYPE_CHECKING:
     from rclpy.node import Node
@@ -57,161 +34,6 @@ JOINT_STATE = 'sensor_msgs/msg/JointState'
 QUEUE_DEPTH = 1000
 """Depth of the kit's publishers and subscriptions, and of the node's output publishers in
 lockstep: a step of up to this many ticks loses nothing, however slow a subscriber (a recorder)."""
-PACE_LAG = 40
-"""Most messages a recorder the kit started may lag behind the kit on a topic (lockstep)."""
-RECORD_MARK_TOPIC = '/crane_sim_test/record_start'
-"""The kit's handshake with a recorder it starts (std_msgs/String, in the bag; see CraneSim.record)."""
-RECORDER_NODE = 'crane_wind_sim_recorder'
-"""The node name of ``crane-wind-sim record`` (crane_wind_sim.bag.record.NODE_NAME)."""
-_S = 1_000_000_000
-_T = interface.TYPESTORE.types
-
-KitError = LaunchError
-"""The simulator or a process of a test did not start or behave (the message says how)."""
-
-__all__ = [
-    'DEFAULT_OUTPUTS',
-    'DOMAIN_IDS_ENV',
-    'CraneSim',
-    'KitError',
-    'Launched',
-    'Received',
-    'Recording',
-    'SimOptions',
-    'bag_inputs',
-    'crane_simulator',
-    'isolated_domain',
-    'joint_command',
-    'node_command',
-    'stamp_ns',
-    'wait_for',
-    'wind_speed',
-    'wind_velocity',
-]
-
-
-# Messages ----------------------------------------------------------------------------------
-
-
-def _time(time_ns: int) -> Any:
-    return _T['builtin_interfaces/msg/Time'](sec=time_ns // _S, nanosec=time_ns % _S)
-
-
-def stamp_ns(msg: Any) -> int:
-    """Return the header stamp of a rosbags message, ns."""
-    return int(msg.header.stamp.sec) * _S + int(msg.header.stamp.nanosec)
-
-
-def joint_command(
-    velocity: Mapping[str, float] | None = None,
-    position: Mapping[str, float] | None = None,
-    *,
-    stamp: int = 0,
-) -> Any:
-    """Return a sensor_msgs/JointState command: velocity and/or position targets by joint name."""
-    velocity, position = dict(velocity or {}), dict(position or {})
-    names = list(velocity) + [n for n in position if n not in velocity]
-    return _T['sensor_msgs/msg/JointState'](
-        header=_T['std_msgs/msg/Header'](stamp=_time(stamp), frame_id=''),
-        name=names,
-        position=np.array([position.get(n, math.nan) for n in names], dtype=np.float64),
-        velocity=np.array([velocity.get(n, math.nan) for n in names], dtype=np.float64),
-        effort=np.zeros(0, dtype=np.float64),
-    )
-
-
-def wind_speed(speed: float) -> Any:
-    """Return a std_msgs/Float64 wind speed, m/s."""
-    return _T['std_msgs/msg/Float64'](data=float(speed))
-
-
-def wind_velocity(x: float, y: float, z: float = 0.0, *, stamp: int = 0, frame_id: str = 'world') -> Any:
-    """Return a geometry_msgs/Vector3Stamped wind vector, m/s."""
-    return _T['geometry_msgs/msg/Vector3Stamped'](
-        header=_T['std_msgs/msg/Header'](stamp=_time(stamp), frame_id=frame_id),
-        vector=_T['geometry_msgs/msg/Vector3'](x=float(x), y=float(y), z=float(z)),
-    )
-
-
-def bag_inputs(
-    bag: str | Path,
-    *,
-    topics: Iterable[str] | None = None,
-    start_s: float = 0.0,
-    duration_s: float | None = None,
-    at_s: float = 0.0,
-) -> list[tuple[int, str, Any]]:
-    """Return a bag's input messages as a feed: (sim time ns, topic, message).
-
-    Args:
-        bag: The bag (e.g. ``share_path('bags', 'anemometer_2012_06_07_crane_gusts')``).
-        topics: Topics to take (default: the simulator's input topics, root namespace).
-        start_s: Skip this much of the bag's start (s of bag time).
-        duration_s: Take at most this much bag time (s); None: to its end.
-        at_s: The sim time (s) at which the bag's time start_s plays.
-    """
-    from .bag import bag_info, read_messages
-
-    info = bag_info(bag)
-    wanted = set(topics) if topics is not None else set(interface.input_topics())
-    types = {t.topic: t.msgtype for t in info.topics if t.topic in wanted}
-    first = info.start_ns + round(start_s * _S)
-    last = None if duration_s is None else first + round(duration_s * _S)
-    out = []
-    for m in read_messages(bag, topics=types):
-        if m.time_ns < first or (last is not None and m.time_ns > last):
-            continue
-        out.append((m.time_ns - first + round(at_s * _S), m.topic, m.msg))
-    return out
-
-
-# Buffers of what the kit receives ------------------------------------------------------------
-
-
-class Received:
-    """The messages received on one topic, deserialized on demand (rosbags objects)."""
-
-    def __init__(self, topic: str, msgtype: str) -> None:
-        """Start empty."""
-        self.topic = topic
-        self.msgtype = msgtype
-        self.raw: list[bytes] = []
-        self._decoded: list[Any] = []
-
-    def __len__(self) -> int:
-        """Return how many messages came."""
-        return len(self.raw)
-
-    @property
-    def messages(self) -> list[Any]:
-        """Return every message so far."""
-        while len(self._decoded) < len(self.raw):
-            self._decoded.append(interface.deserialize(self.raw[len(self._decoded)], self.msgtype))
-        return self._decoded
-
-    @property
-    def latest(self) -> Any:
-        """Return the last message, or None."""
-        if not self.raw:
-            return None
-        if len(self._decoded) == len(self.raw):
-            return self._decoded[-1]
-        return interface.deserialize(self.raw[-1], self.msgtype)
-
-    @property
-    def latest_stamp_ns(self) -> int | None:
-        """Return the header stamp of the last message (ns), None without one."""
-        msg = self.latest
-        return stamp_ns(msg) if msg is not None and hasattr(msg, 'header') else None
-
-    def clear(self) -> None:
-        """Forget what came so far."""
-        self.raw.clear()
-        self._decoded.clear()
-
-    def since(self, time_ns: int) -> list[Any]:
-        """Return the messages stamped at or after time_ns."""
-        return [m for m in self.messages if stamp_ns(m) >= time_ns]
 
 
 # Options -----------------------------------------------------------------------------------
@@ -264,88 +86,6 @@ def node_command() -> list[str]:
     """Return the command that starts the simulator's executable (before its --ros-args)."""
     exe = os.environ.get('CRANE_SIM_EXECUTABLE')
     return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.node']
-
-
-class Recording:
-    """A ``crane-wind-sim record`` of the run (see CraneSim.record)."""
-
-    def __init__(self, sim: CraneSim, process: Launched, path: Path, topics: list[str]) -> None:
-        """Wrap the recorder; CraneSim.record makes it."""
-        self._sim = sim
-        self.process = process
-        self.path = path
-        self.topics = topics
-        self._marks: dict[str, int] = {}
-        self._checked = 0
-        self.stopped = False
-
-    def mark(self) -> None:
-        """Remember what the kit has received on its topics; stop() waits for the recorder to catch up."""
-        self._marks = {t: len(r) for t, r in self._sim.received.items() if t in self.topics}
-
-    def keep_pace(self) -> None:
-        """Wait while the recorder is more than PACE_LAG messages behind the kit on a topic.
-
-        Its subscriptions keep the last SUBSCRIPTION_DEPTH (100) messages: a lockstep run that
-        outran it by more would lose messages from the bag. Its flush snapshots tell how far it is.
-        """
-        if not self._marks:
-            return
-        topic, mark = next(iter(self._marks.items()))
-        sent = len(self._sim.received[topic]) - mark
-        if sent - self._checked < PACE_LAG // 2:
-            return
-        self._checked = sent
-
-        def close_enough() -> bool:
-            self.process.check()
-            return sent - self._recorded().get(topic, 0) <= PACE_LAG
-
-        if not close_enough():
-            self._sim.wait_for(close_enough, what=f'the recorder of {self.path} to keep up')
-
-    def _recorded(self) -> dict[str, int]:
-        import yaml
-
-        try:
-            info = yaml.safe_load((self.path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-            return {x['topic_metadata']['name']: int(x['message_count']) for x in info['topics_with_message_count']}
-        except (OSError, TypeError, KeyError, ValueError, yaml.YAMLError):
-            return {}
-
-    def stop(self, *, timeout: float | None = None) -> Path:
-        """Wait until the recorder has flushed all the kit saw on its topics, stop it; return the bag.
-
-        Raises:
-            AssertionError: It did not catch up in time.
-            KitError: It failed.
-        """
-        if self.stopped:
-            return self.path
-        sim = self._sim
-        want = {t: len(sim.received[t]) - n for t, n in self._marks.items()}
-
-        def caught_up() -> bool:
-            got = self._recorded()
-            return all(got.get(t, 0) >= n for t, n in want.items())
-
-        self.process.check()
-        try:
-            sim.wait_for(caught_up, timeout=timeout or sim.options.timeout, what='the recorder to catch up')
-        except AssertionError:
-            got = self._recorded()
-            behind = {t: f'{got.get(t, 0)} of {n}' for t, n in want.items() if got.get(t, 0) < n}
-            msg = f'the recorder of {self.path} wrote only {behind} messages (its log: {self.process.log})'
-            raise AssertionError(msg) from None
-        self.stopped = True
-        code = self.process.stop(signal.SIGINT)
-        if code != 0:
-            msg = f'the recorder exited with {code}:\n{self.process.output()[-4000:]}'
-            raise KitError(msg)
-        return self.path
-
-
-# The simulator under test --------------------------------------------------------------------
 
 
 class CraneSim:
@@ -454,7 +194,7 @@ class CraneSim:
                 args += ['-p', f'{name}:={_ros_value(value)}']
             self.process = self.launch(args, name='crane_sim')
         else:
-            from .ros.node import CraneSimNode
+            from ..ros.node import CraneSimNode
 
             file_values = config.read_param_file(path)
             merged = {**file_values, **overrides}
@@ -522,16 +262,14 @@ class CraneSim:
         if self.process is not None and not self.process.running:
             self.process.check()
 
-    def wait_for(self, condition: Callable[[], bool], *, timeout: float | None = None, what: str = 'a condition') -> None:
+    def wait_for(self, condition: Callable[[], bool], *, timeout: float | None = None,
+                 what: str = 'a condition') -> None:
         """Spin until condition() holds (wall-time deadline timeout s, default options.timeout).
 
         Raises:
             AssertionError: Not in time (a test failure); the message names what.
         """
-        try:
-            wait_for(condition, self.spin, timeout=timeout or self.options.timeout, what=what)
-        except LaunchTimeout as exc:
-            raise AssertionError(str(exc)) from None
+        wait_for(condition, self.spin, timeout=timeout or self.options.timeout, what=what)
 
     # Topics ----------------------------------------------------------------------------------
 
@@ -539,7 +277,7 @@ class CraneSim:
         """Subscribe (reliable, raw) to a topic once; return its buffer. Waits for a publisher if wait."""
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        from .ros.convert import message_class
+        from ..ros.convert import message_class
 
         name = self.topic(topic)
         if name not in self.received:
@@ -590,7 +328,8 @@ class CraneSim:
                     return False
             return True
 
-        self.wait_for(ready, timeout=timeout, what=f'{subscribers} subscriber(s) and {publishers} publisher(s) on {name}')
+        self.wait_for(ready, timeout=timeout,
+                      what=f'{subscribers} subscriber(s) and {publishers} publisher(s) on {name}')
 
     def _publisher(self, topic: str, msgtype: str, *, wait: bool = True) -> Any:
         """Return the kit's publisher on topic, made once; if wait, matched by its subscribers.
@@ -602,7 +341,7 @@ class CraneSim:
         """
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-        from .ros.convert import message_class
+        from ..ros.convert import message_class
 
         name = self.topic(topic)
         pub = self._publishers.get(name)
@@ -889,8 +628,8 @@ class CraneSim:
         In lockstep the steps wait whenever it falls PACE_LAG messages behind. Stop it with
         Recording.stop() (close() does, too), which waits until it has written all the kit saw.
         """
-        from .bag.keys import PARAMS_KEY
-        from .bag.record import default_topics
+        from ..bag.keys import PARAMS_KEY
+        from ..bag.record import default_topics
 
         path = Path(path)
         names = default_topics() + [self.topic(t) for t in topics] + [RECORD_MARK_TOPIC]
@@ -920,13 +659,13 @@ class CraneSim:
         # A subscription shows in the graph before its end has matched the publishers, and what
         # is published before that is lost to it: wait until the recorder has written a message
         # of the kit (the handshake topic) and, from a subprocess, of the node (its /diagnostics).
-        from .bag.typestore import jazzy_typestore
+        from ..bag.typestore import jazzy_typestore
 
         mark = jazzy_typestore().types['std_msgs/msg/String'](data=f'recording {path}')
         handshake = self._publisher(RECORD_MARK_TOPIC, 'std_msgs/msg/String', wait=True)
         needed = [RECORD_MARK_TOPIC] + (['/diagnostics'] if self.node is None else [])
         deadline = time.monotonic() + timeout
-        while not all(recording._recorded().get(t, 0) > 0 for t in needed):
+        while not all(recording.recorded().get(t, 0) > 0 for t in needed):
             if time.monotonic() > deadline:
                 msg = f'timed out after {timeout:g} s waiting for the recorder to write {needed}'
                 raise AssertionError(msg)
@@ -981,52 +720,3 @@ def crane_simulator(**options: Any) -> Iterator[CraneSim]:
         yield sim
 
 
-# The pytest plugin ---------------------------------------------------------------------------
-
-
-def pytest_configure(config: pytest.Config) -> None:
-    """Register the crane_sim marker."""
-    config.addinivalue_line('markers', 'crane_sim(**options): options of the crane_sim fixture (SimOptions)')
-
-
-@pytest.fixture
-def crane_sim_domain() -> Iterator[int]:
-    """Yield a ROS domain id of the test's own, set as ROS_DOMAIN_ID (isolated_domain())."""
-    with isolated_domain() as domain:
-        yield domain
-
-
-@pytest.fixture
-def crane_sim_factory(crane_sim_domain: int, tmp_path: Path) -> Iterator[Callable[..., CraneSim]]:
-    """Yield start(**options) -> CraneSim (SimOptions keywords).
-
-    One after another: starting one closes the one before (its processes share the domain);
-    the last is closed at the test's end.
-    """
-    started: list[CraneSim] = []
-
-    def start(**options: Any) -> CraneSim:
-        for sim in started:
-            sim.close()
-        log_dir = tmp_path / f'crane_sim-{len(started)}'
-        sim = CraneSim(SimOptions(**options), domain_id=crane_sim_domain, log_dir=log_dir)
-        started.append(sim)
-        return sim
-
-    yield start
-    errors = []
-    for sim in reversed(started):
-        try:
-            sim.close()
-        except KitError as exc:
-            errors.append(str(exc))
-    if errors:
-        raise KitError('; '.join(errors))
-
-
-@pytest.fixture
-def crane_sim(request: pytest.FixtureRequest, crane_sim_factory: Callable[..., CraneSim]) -> CraneSim:
-    """Return a running simulator; options from @pytest.mark.crane_sim(**options)."""
-    marker = request.node.get_closest_marker('crane_sim')
-    options = dict(marker.kwargs) if marker is not None else {}
-    return crane_sim_factory(**options)
