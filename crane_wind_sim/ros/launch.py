@@ -117,21 +117,35 @@ def wait_for(condition: Callable[[], bool], spin: Callable[[], None], *, timeout
 
 
 class Launched:
-    """A child process, its output (stdout and stderr) in a log file."""
+    """A child process, its output in a log file: the one way the package and its tests start processes.
 
-    def __init__(self, args: Sequence[str], *, name: str, log_dir: Path,
-                 env: Mapping[str, str] | None = None, cwd: Path | None = None) -> None:
-        """Start args with os.environ and env on top; the log is log_dir/<name>.log."""
+    stdout and stderr go to ``log_dir/<name>.log`` (with stderr_apart, stderr to ``<name>.err``);
+    without a log_dir, to unnamed temporary files that vanish with the object.
+    """
+
+    def __init__(self, args: Sequence[str], *, name: str, log_dir: Path | None = None,
+                 env: Mapping[str, str] | None = None, cwd: Path | None = None, stderr_apart: bool = False,
+                 preexec: Callable[[], None] | None = None) -> None:
+        """Start args with os.environ and env on top (preexec runs in the child before it starts)."""
         self.name = name
         self.args = [str(a) for a in args]
-        self.log = Path(log_dir) / f'{name}.log'
-        self.log.parent.mkdir(parents=True, exist_ok=True)
-        self._log_file = self.log.open('w')
+        self.log: Path | None = None
+        if log_dir is not None:
+            self.log = Path(log_dir) / f'{name}.log'
+            self.log.parent.mkdir(parents=True, exist_ok=True)
+        self._log_file = self._open(self.log)
+        self._err_file = self._open(self.log.with_suffix('.err') if self.log else None) if stderr_apart else None
         # PYTHONUNBUFFERED: the log shows a Python child's lines as they come.
         self.popen = subprocess.Popen(
             self.args, env={**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {})}, cwd=cwd,
-            stdin=subprocess.DEVNULL, stdout=self._log_file, stderr=subprocess.STDOUT, text=True,
+            stdin=subprocess.DEVNULL, stdout=self._log_file,
+            stderr=self._err_file if self._err_file is not None else subprocess.STDOUT,
+            text=True, preexec_fn=preexec,  # noqa: PLW1509 - a test's preexec (a resource limit)
         )
+
+    @staticmethod
+    def _open(path: Path | None) -> IO[str]:
+        return path.open('w') if path is not None else tempfile.TemporaryFile('w+')
 
     @property
     def running(self) -> bool:
@@ -143,11 +157,28 @@ class Launched:
         """Return its exit code, None while it runs."""
         return self.popen.poll()
 
+    @property
+    def pid(self) -> int:
+        """Return its process id."""
+        return self.popen.pid
+
+    @staticmethod
+    def _read(file: IO[str]) -> str:
+        """Return what was written to file, without moving its offset (which the child writes at)."""
+        file.flush()
+        chunks, offset = [], 0
+        while chunk := os.pread(file.fileno(), 1 << 16, offset):
+            chunks.append(chunk)
+            offset += len(chunk)
+        return b''.join(chunks).decode(errors='replace')
+
     def output(self) -> str:
-        """Return what it printed so far."""
-        if not self._log_file.closed:
-            self._log_file.flush()
-        return self.log.read_text(errors='replace')
+        """Return what it printed so far (stdout, and stderr unless apart)."""
+        return self._read(self._log_file)
+
+    def stderr(self) -> str:
+        """Return what it printed to stderr so far (its whole output unless stderr_apart)."""
+        return self._read(self._err_file) if self._err_file is not None else self.output()
 
     def check(self) -> None:
         """Raise LaunchError if it has exited."""
@@ -159,7 +190,7 @@ class Launched:
         """Wait for its exit; return the code.
 
         Raises:
-            LaunchTimeout: Still running after timeout s.
+            LaunchTimeout: Still running after timeout s (it is left running).
         """
         try:
             return self.popen.wait(timeout=timeout)
@@ -176,6 +207,10 @@ class Launched:
         except subprocess.TimeoutExpired:
             self.popen.kill()
             code = self.popen.wait()
-        if not self._log_file.closed:
-            self._log_file.close()
         return code
+
+    def kill(self) -> int:
+        """SIGKILL it (unless it exited) and reap it; return the exit code."""
+        if self.running:
+            self.popen.kill()
+        return self.popen.wait()

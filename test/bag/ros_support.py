@@ -21,6 +21,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from crane_wind_sim.bag.runtime import message_class
+from crane_wind_sim.ros.launch import Launched, LaunchTimeout
 
 ROOT = Path(__file__).resolve().parents[2]
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -117,36 +118,27 @@ def in_thread(target: Callable[[threading.Event], Any]) -> Iterator[dict[str, An
         raise out['error']
 
 
-class Command:
+class Command(Launched):
     """``python -m crane_wind_sim ARGS`` (or another module) in a subprocess."""
 
     def __init__(self, args: list[str], *, module: str = 'crane_wind_sim', cwd: Path | None = None) -> None:
         """Start it with the test's environment (its ROS_DOMAIN_ID)."""
-        self.popen = subprocess.Popen(
-            [sys.executable, '-m', module, *args], cwd=cwd or ROOT, env=dict(os.environ),
-            stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        )
+        super().__init__([sys.executable, '-m', module, *args], name=module, cwd=cwd or ROOT, stderr_apart=True)
 
     def stop(self, sig: int = signal.SIGINT, *, timeout: float = 20.0) -> tuple[int, str, str]:
         """Send sig (unless it ended), wait; return (exit code, stdout, stderr)."""
-        if self.popen.poll() is None:
+        if self.running:
             self.popen.send_signal(sig)
         return self.wait(timeout=timeout)
 
     def wait(self, *, timeout: float = 60.0) -> tuple[int, str, str]:
         """Wait for the exit; return (exit code, stdout, stderr)."""
         try:
-            out, err = self.popen.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.popen.kill()
-            out, err = self.popen.communicate()
-            raise AssertionError(f'{self.popen.args} did not end within {timeout:g} s:\n{err}') from None
-        return self.popen.returncode, out, err
-
-    def kill(self) -> None:
-        """SIGKILL it and reap it."""
-        self.popen.kill()
-        self.popen.communicate()
+            code = super().wait(timeout=timeout)
+        except LaunchTimeout:
+            self.kill()
+            raise AssertionError(f'{self.args} did not end within {timeout:g} s:\n{self.stderr()}') from None
+        return code, self.output(), self.stderr()
 
 
 def run(args: list[str], *, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:

@@ -18,6 +18,7 @@ import pytest
 import yaml
 
 from crane_wind_sim import interface
+from crane_wind_sim.ros.launch import Launched, LaunchTimeout
 
 from ..ros.support import ROOT, Harness
 
@@ -110,32 +111,28 @@ def diagnostic_seen(raw: list[bytes], name: str, test: Callable[[int, str, dict[
 # Subprocesses -------------------------------------------------------------------------------
 
 
-class Child:
+class Child(Launched):
     """A command of this package in a subprocess, with the test's environment (its ROS_DOMAIN_ID)."""
 
     def __init__(self, args: list[str], *, preexec: Callable[[], None] | None = None) -> None:
         """Start ``python ARGS``."""
-        self.popen = subprocess.Popen(
-            [sys.executable, *args], cwd=ROOT, env=dict(os.environ), stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=preexec,  # noqa: PLW1509
-        )
+        super().__init__([sys.executable, *args], name='child', cwd=ROOT, stderr_apart=True, preexec=preexec)
 
     def stop(self, sig: int = signal.SIGINT, *, timeout: float = 30.0) -> tuple[int, str]:
         """Send sig (unless it ended), wait; return (exit code, stderr)."""
-        if self.popen.poll() is None:
+        if self.running:
             self.popen.send_signal(sig)
         return self.wait(timeout=timeout)
 
     def wait(self, *, timeout: float = 60.0) -> tuple[int, str]:
         """Wait for the exit (killing it after timeout s); return (exit code, stderr)."""
         try:
-            _, err = self.popen.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.popen.kill()
-            _, err = self.popen.communicate()
-            msg = f'{self.popen.args} did not end within {timeout:g} s:\n{err}'
+            code = super().wait(timeout=timeout)
+        except LaunchTimeout:
+            self.kill()
+            msg = f'{self.args} did not end within {timeout:g} s:\n{self.stderr()}'
             raise AssertionError(msg) from None
-        return self.popen.returncode, err
+        return code, self.stderr()
 
 
 def node_process(params: Mapping[str, Any] | None = None) -> Child:

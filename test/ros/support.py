@@ -23,7 +23,7 @@ from std_srvs.srv import Trigger
 
 from crane_wind_sim import interface
 from crane_wind_sim.ros.convert import message_class
-from crane_wind_sim.ros.launch import LaunchTimeout, wait_for
+from crane_wind_sim.ros.launch import Launched, LaunchTimeout, wait_for
 from crane_wind_sim.ros.node import CraneSimNode
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -157,32 +157,23 @@ def running(params: Mapping[str, Any], domain_id: int) -> Iterator[Harness]:
             node.destroy_node()
 
 
-class Process:
+class Process(Launched):
     """The node's executable running in a subprocess."""
 
     def __init__(self, args: list[str], *, env: Mapping[str, str] | None = None) -> None:
         """Start node_command() + args with the test's environment (its ROS_DOMAIN_ID)."""
-        self.popen = subprocess.Popen(
-            [*node_command(), *args],
-            cwd=ROOT,
-            env={**os.environ, **(env or {})},
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        super().__init__([*node_command(), *args], name='crane_sim', env=env, cwd=ROOT, stderr_apart=True)
 
     def stop(self, sig: int = signal.SIGTERM, *, timeout: float = 10.0) -> tuple[int, str, str]:
         """Send sig, wait for the exit; return (exit code, stdout, stderr)."""
-        if self.popen.poll() is None:
+        if self.running:
             self.popen.send_signal(sig)
         try:
-            out, err = self.popen.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            self.popen.kill()
-            out, err = self.popen.communicate()
-            raise AssertionError(f'the node did not stop within {timeout:g} s:\n{err}') from None
-        return self.popen.returncode, out, err
+            code = self.wait(timeout=timeout)
+        except LaunchTimeout:
+            self.kill()
+            raise AssertionError(f'the node did not stop within {timeout:g} s:\n{self.stderr()}') from None
+        return code, self.output(), self.stderr()
 
 
 def run_to_exit(args: list[str], *, timeout: float = 20.0) -> subprocess.CompletedProcess[str]:
