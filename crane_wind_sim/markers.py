@@ -45,7 +45,7 @@ Vec3 = tuple[float, float, float]
 Rgba = tuple[float, float, float, float]
 
 _T = TYPESTORE.types
-_M = _T['visualization_msgs/msg/Marker']
+_M: Any = _T['visualization_msgs/msg/Marker']  # its constants (ADD, ARROW, ...) are class attributes
 
 TOPIC = Topic('~/markers', 'visualization_msgs/msg/MarkerArray', 'output')
 """The markers' topic (/crane_wind_sim/markers in the root namespace)."""
@@ -300,9 +300,9 @@ def marker_array(snap: Snapshot, params: MarkerParams, *, level: int | None = No
     text_height = _TEXT_HEIGHT * unit
     z0 = params.pivot_height
     o2 = pivot(snap.joint_positions, params.pivot_radius, z0)
-    tip = tuple(snap.boom_tip)
-    hook = tuple(snap.hook)
-    p = tuple(snap.position)
+    tip: Vec3 = tuple(snap.boom_tip)  # type: ignore[assignment]
+    hook: Vec3 = tuple(snap.hook)  # type: ignore[assignment]
+    p: Vec3 = tuple(snap.position)  # type: ignore[assignment]
 
     if abs(z0) < _EPS:
         base = _marker(header, 'crane', 0, _M.CYLINDER, action=_M.DELETE)

@@ -87,9 +87,9 @@ def plot_bag(bag: str | Path, out_dir: str | Path) -> list[Path]:
         for i, lab in enumerate(('Psi', 'theta', 'Phi'), start=1):
             axes[1].plot(b[:, 0], np.degrees(b[:, i]), label=lab)
     axes[1].set_ylabel('Bryant angles [deg]')
-    j = s['joint_states']
-    if j.size:
-        axes[2].plot(j[:, 0], j[:, 1] * 1e-3, label='T')
+    joints = s['joint_states']
+    if joints.size:
+        axes[2].plot(joints[:, 0], joints[:, 1] * 1e-3, label='T')
     axes[2].set_ylabel('rope tension [kN]')
     w = s['wind']
     if w.size:

@@ -170,7 +170,7 @@ class _Plan(NamedTuple):
     topics: dict[str, _Topic]
     start_ns: int
     end_ns: int | None
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count, as rosbags names it
 
 
 def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -> _Plan:
@@ -220,7 +220,7 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
             msg = f'{bag}: topic {t.topic!r} has type {t.msgtype!r}, expected {expected!r}'
             raise BagError(msg)
         selected[t.topic] = _Topic(t.topic, published, t.msgtype, publisher_qos(t.qos))
-    types = {t.name: t.msgtype for t in selected.values()}
+    types = {s.name: s.msgtype for s in selected.values()}
     first: int | None = None
     count = 0
     for m in read_messages(bag, topics=types) if types else ():
@@ -229,11 +229,11 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
     if first is None:
         msg = f'{bag}: no messages to play'
         raise BagError(msg)
-    for t in selected.values():
+    for chosen in selected.values():
         try:
-            message_class(t.msgtype)
+            message_class(chosen.msgtype)
         except BagError as err:
-            msg = f'{bag}: topic {t.name!r}: {err}'
+            msg = f'{bag}: topic {chosen.name!r}: {err}'
             raise BagError(msg) from None
     start = first + round(options.start_offset_s * _S)
     end = None if options.playback_duration_s is None else start + round(options.playback_duration_s * _S)

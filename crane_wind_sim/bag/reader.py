@@ -52,7 +52,7 @@ class TopicInfo(NamedTuple):
 
     topic: str
     msgtype: str
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count
     qos: list[Qos]
     """Offered QoS profiles recorded for it (empty if the bag has none)."""
     digest: str
@@ -64,7 +64,7 @@ class BagInfo(NamedTuple):
 
     path: Path
     topics: list[TopicInfo]
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count
     start_ns: int
     """Log time of the first message (0 for an empty bag)."""
     end_ns: int

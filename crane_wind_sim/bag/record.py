@@ -289,7 +289,8 @@ class Recorder(Node):
         self._reliable[topic] = qos.reliability == ReliabilityPolicy.RELIABLE
         self.counts[topic] = 0
         self._recorded[topic] = self.create_subscription(
-            cls, topic, lambda data, info, t=topic: self._on_message(t, data, info), qos, raw=True
+            cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),  # type: ignore[misc,arg-type]
+            qos, raw=True,
         )
         kind = 'reliable' if self._reliable[topic] else 'best effort'
         self._log(f'recording {topic} [{msgtype}] ({kind}, {len(infos)} publisher(s))')

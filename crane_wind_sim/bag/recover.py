@@ -12,6 +12,7 @@ bag complete in place (what ``ros2 bag reindex`` does for rosbag2).
 
 from __future__ import annotations
 
+import builtins
 import mmap
 import sqlite3
 import struct
@@ -105,7 +106,7 @@ class _Fields:
     def string(self) -> str:
         return self.take(self.int('I')).decode()
 
-    def records(self) -> Iterator[tuple[int, bytes]]:
+    def records(self) -> Iterator[tuple[builtins.int, bytes]]:
         """Yield (opcode, content) of the records that follow, to the first cut-off one."""
         while self.at < len(self.data):
             try:

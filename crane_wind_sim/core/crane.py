@@ -7,6 +7,9 @@ Gamma = (rho cos(alpha), rho sin(alpha), Z0 + l sin(beta))
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+
+import numpy as np
 
 from .jit import jit
 
@@ -15,9 +18,9 @@ Vec3 = tuple[float, float, float]
 
 @jit
 def boom_tip(
-    q: tuple[float, ...],
-    qd: tuple[float, ...],
-    qdd: tuple[float, ...],
+    q: Sequence[float] | np.ndarray,
+    qd: Sequence[float] | np.ndarray,
+    qdd: Sequence[float] | np.ndarray,
     pivot_radius: float,
     pivot_height: float,
 ) -> tuple[Vec3, Vec3, Vec3]:

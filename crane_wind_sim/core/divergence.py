@@ -69,7 +69,7 @@ def kinetic_energy_bound(params: SimParams, *, max_wind: float, min_tip_height: 
     load, aero, crane = params.load, params.aero, params.crane
     a, b, c = load.size
     tele, winch = crane.limits[1], crane.limits[3]
-    hook = math.sqrt(sum(h * h for h in load.hook_offset))  # type: ignore[union-attr]
+    hook = math.sqrt(sum(h * h for h in load.hook_offset or ()))
     length = winch.max + hook
     wind = max_wind
     if aero.profile == 'power_law':

@@ -19,8 +19,8 @@ try:
     from numba import njit as _njit
     from numba.core.registry import CPUDispatcher as _Dispatcher
 except ImportError:  # pragma: no cover - exercised with CRANE_WIND_SIM_NO_JIT=1
-    _njit = None
-    _Dispatcher = ()
+    _njit = None  # type: ignore[assignment]
+    _Dispatcher = ()  # type: ignore[assignment,misc]
 
 ENABLED = _njit is not None
 """Whether numba compiles the decorated functions."""
@@ -30,7 +30,7 @@ def jit(fn: F) -> F:
     """Return fn compiled by numba (cached on disk), or fn itself without numba."""
     if _njit is None:
         return fn
-    return _njit(cache=True, nogil=True)(fn)  # type: ignore[no-any-return]
+    return _njit(cache=True, nogil=True)(fn)  # type: ignore[return-value]
 
 
 def is_compiled(fn: object) -> bool:

@@ -264,7 +264,7 @@ class LoadModel:
         dy, *forces = derivatives(
             np.asarray(y, dtype=float), self.consts, ends.as_array(), np.asarray(wind, dtype=float)
         )
-        return dy.tolist(), Forces(*forces)
+        return dy.tolist(), Forces(*forces)  # type: ignore[arg-type]  # the kernel's tuple of arrays and floats
 
     def project(self, y: np.ndarray, ends: RopeEnds) -> np.ndarray:
         """Return y projected onto the rope constraint (see project())."""

@@ -348,7 +348,7 @@ class Simulation:
         quat = bryant_to_quat(*p.initial.bryant_angles)
         r = quat_to_matrix(quat)
         h = p.load.hook_offset
-        rh = [sum(r[i][k] * h[k] for k in range(3)) for i in range(3)]  # type: ignore[index]
+        rh = [sum(r[i][k] * h[k] for k in range(3)) for i in range(3)]  # type: ignore[index,misc]
         y = np.zeros(STATE_SIZE)
         y[0:3] = [hook[i] - rh[i] for i in range(3)]
         y[6:10] = quat
@@ -572,7 +572,7 @@ class Simulation:
                 h = min(h, piece.duration)
             piece_args = args.copy()
             y, stats = self._integrate(
-                lambda t, s, a=piece_args: piece_rhs(t, s, a), 0.0, y, piece.duration,
+                lambda t, s, a=piece_args: piece_rhs(t, s, a), 0.0, y, piece.duration,  # type: ignore[misc]
                 rtol=integ.rtol, atol=integ.atol, first_step=h, max_steps=integ.max_steps_per_tick,
             )
             h = stats.next_step

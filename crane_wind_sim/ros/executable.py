@@ -31,7 +31,7 @@ def run_node(
     args: list[str] | None = None,
     *,
     done: Callable[[N], bool] | None = None,
-    finish: Callable[[N], None] | None = None,
+    finish: Callable[[N], object] | None = None,
 ) -> int:
     """Build a node and spin it until Ctrl-C or SIGTERM, or until done(node); return the exit code.
 

@@ -10,9 +10,10 @@ still due beyond that are given up and counted as overruns: sim time falls behin
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Sequence
 
 
-def percentiles(values: list[float]) -> tuple[float, float]:
+def percentiles(values: Sequence[float]) -> tuple[float, float]:
     """Return the median and the 99th percentile of values (not empty)."""
     ordered = sorted(values)
     return ordered[len(ordered) // 2], ordered[min(len(ordered) - 1, int(0.99 * len(ordered)))]

@@ -246,7 +246,7 @@ class DaskBackend:
         """Submit the run as a task."""
         key = f'{self._key}-{run.number}'
         future = self._client.submit(execute_run, self._spec, run, key=key, pure=False, retries=0)
-        self._submitted[future.key] = future
+        self._submitted[str(future.key)] = future
         return future
 
     def wait(self, futures: Iterable[Any], timeout: float) -> set[Any]:

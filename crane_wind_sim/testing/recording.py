@@ -21,8 +21,13 @@ RECORDER_NODE = 'crane_wind_sim_recorder'
 class Kit(Protocol):
     """What a Recording needs of the kit that started it (a CraneSim)."""
 
-    received: Mapping[str, Sized]
-    options: Any
+    @property
+    def received(self) -> Mapping[str, Sized]:
+        """The messages the kit received, by topic."""
+
+    @property
+    def options(self) -> Any:
+        """The kit's options (its timeout)."""
 
     def wait_for(self, condition: Callable[[], bool], *, timeout: float | None = None,
                  what: str = 'a condition') -> None:

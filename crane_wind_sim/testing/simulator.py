@@ -426,7 +426,7 @@ class CraneSim:
         """
         if self.node is not None:
             for name, (key, target) in sorted(self._dirty.items()):
-                self.wait_for(lambda k=key, n=target: self.node.counts()[k].received >= n,
+                self.wait_for(lambda k=key, n=target: self.node.counts()[k].received >= n,  # type: ignore[misc]
                               what=f'the simulator to receive {name}')
         self._dirty.clear()
 
@@ -512,7 +512,7 @@ class CraneSim:
             boxes = [self.received[self.topic(interface.OUTPUTS[k].name)] for k in self.options.outputs
                      if k != 'effective_area']
             boxes += self._sync
-            self.wait_for(lambda b=boxes, t=target: all((x.latest_stamp_ns or -1) >= t for x in b),
+            self.wait_for(lambda b=boxes, t=target: all((x.latest_stamp_ns or -1) >= t for x in b),  # type: ignore[misc]
                           what=f'the outputs and answers of the tick at {target / _S:.3f} s')
             self.time_ns = target
             for recording in self._recordings:
