@@ -145,7 +145,7 @@ class Launched:
 
     @staticmethod
     def _open(path: Path | None) -> IO[str]:
-        return path.open('w') if path is not None else tempfile.TemporaryFile('w+')
+        return path.open('w+') if path is not None else tempfile.TemporaryFile('w+')  # w+: read back with pread
 
     @property
     def running(self) -> bool:
