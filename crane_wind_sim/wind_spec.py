@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from .core.checks import NumberError, number
 from .core.errors import InputError, ParameterError
 from .core.wind import (
     Constant,
@@ -96,22 +97,24 @@ class WindSpec(NamedTuple):
 
 
 def _number(text: str, key: str, spec: str) -> float:
+    """Return the number of KEY=text if it passes core.checks.number() (finite, within +-1e9)."""
     try:
         value = float(text)
     except ValueError:
-        msg = f'wind spec {spec!r}: {key}={text!r} is not a number'
+        msg = f'{key}={text!r} is not a number'
         raise ParameterError(msg) from None
-    if not math.isfinite(value):
-        msg = f'wind spec {spec!r}: {key}={text!r} is not finite'
-        raise ParameterError(msg)
-    return value
+    try:
+        return number(key, value)
+    except NumberError as exc:
+        msg = f'{key}={text!r}: {exc.problem}'
+        raise ParameterError(msg) from None
 
 
 def _integer(text: str, key: str, spec: str) -> int:
     try:
         return int(text)
     except ValueError:
-        msg = f'wind spec {spec!r}: {key}={text!r} is not an integer'
+        msg = f'{key}={text!r} is not an integer'
         raise ParameterError(msg) from None
 
 
@@ -150,25 +153,24 @@ def parse_wind_spec(text: str) -> WindSpec:
     if 'towards' in values and 'from_deg' in values:
         msg = f'wind spec {spec!r}: give towards= or from_deg=, not both'
         raise ParameterError(msg)
-    towards = 0.0
-    if 'towards' in values:
-        towards = _number(values['towards'], 'towards', spec)
-    elif 'from_deg' in values:
-        towards = meteorological_to_enu(math.radians(_number(values['from_deg'], 'from_deg', spec)))
     topic = values.get('topic', 'velocity').lower()
     if topic not in TOPICS:
         msg = f'wind spec {spec!r}: topic must be one of {", ".join(TOPICS)}, got {topic!r}'
         raise ParameterError(msg)
-    rate = _number(values.get('rate', '20'), 'rate', spec)
-    if not 0.0 < rate <= 1.0e4:
-        msg = f'wind spec {spec!r}: rate must be in (0, 1e4] Hz, got {rate!r}'
-        raise ParameterError(msg)
     try:
+        towards = 0.0
+        if 'towards' in values:
+            towards = _number(values['towards'], 'towards', spec)
+        elif 'from_deg' in values:
+            towards = meteorological_to_enu(math.radians(_number(values['from_deg'], 'from_deg', spec)))
+        rate = number('rate', _number(values.get('rate', '20'), 'rate', spec), low=0.0, high=1.0e4, low_open=True,
+                      smallest=1.0e-3, unit=' Hz')
         source = _source(kind, values, spec)
     except ParameterError as exc:
         msg = f'wind spec {spec!r}: {exc}'
         raise ParameterError(msg) from None
     return WindSpec(spec, kind, source, towards, topic, rate)
+
 
 
 def _source(kind: str, v: dict[str, str], spec: str) -> WindSource:

@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import io
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -98,7 +99,7 @@ def test_rates_and_durations_refuse_1e_minus_300(command: str, option: str, caps
     code, lines = _parse(command, option, '1e-300', capsys)
     assert code == 2
     assert lines == [lines[0]]
-    assert f'{option} must be 0 or at least 0.001' in lines[0]
+    assert f'{option} must be at least 0.001' in lines[0]
 
 
 def _main(argv: list[str]) -> tuple[int, list[str]]:
@@ -178,11 +179,15 @@ def test_number_names_what_it_refuses() -> None:
     assert number('z', 0.0, low=0.0, high=1.0, smallest=1e-3) == 0.0
     for value, text in ((math.nan, 'x must be finite, got nan'), (True, 'x must be a number, got True'),
                         (6.0, 'x must be in (0, 5], got 6.0'), (0.0, 'x must be in (0, 5], got 0.0'),
-                        (1e-9, 'x must be 0 or at least 0.001 in size, got 1e-09')):
+                        (1e-9, 'x must be at least 0.001, got 1e-09')):
         with pytest.raises(NumberError, match=text.replace('(', r'\(').replace(')', r'\)').replace('[', r'\[')):
             number('x', value, low=0.0, high=5.0, low_open=True, smallest=1e-3)
     with pytest.raises(NumberError, match=r'must be in \[-1e9, 1e9\], got 1e\+300'):
         number('y', 1e300)
+    with pytest.raises(NumberError, match=r'y must be 0 or at least 0\.001 in magnitude, got -1e-300'):
+        number('y', -1e-300, smallest=1e-3)
+    with pytest.raises(NumberError, match=r'w must be in \(0, 1e4\] Hz, got 0\.0'):
+        number('w', 0.0, low=0.0, high=1.0e4, low_open=True, unit=' Hz')
     assert issubclass(NumberError, CraneSimError)
 
 
@@ -207,3 +212,18 @@ def test_rates_tolerances_and_the_mass_refuse_1e_minus_300(name: str) -> None:
     with pytest.raises(ParameterError, match=f"parameter '{name}' = 1e-300 is too small: 0 or at least"):
         config.check_value(name, 1e-300)
     assert config.check_value(name, 0.0) == 0.0  # off, as fast as possible; the core refuses a zero rate or mass
+
+
+@pytest.mark.parametrize(('spec', 'text'), [
+    ('eog:mean=nan,gust=1', "mean='nan': must be finite, got nan"),
+    ('eog:mean=-inf,gust=1', "mean='-inf': must be finite, got -inf"),
+    ('eog:mean=10,gust=6,start=1e300', r"start='1e300': must be in \[-1e9, 1e9\], got 1e\+300"),
+    ('constant:speed=1,rate=1e-300', r'rate must be at least 0\.001 Hz, got 1e-300'),
+])
+def test_wind_spec_numbers_are_checked(tmp_path: Path, spec: str, text: str) -> None:
+    """--wind SPEC's numbers pass the same check: exit 2, one line naming the key."""
+    code, lines = _main(['simulate', '--duration', '0.1', '--quiet', '--out', str(tmp_path / 'out'), '--wind', spec])
+    assert code == 2
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(f"crane-wind-sim: error: wind spec '{spec}': ")
+    assert re.search(text, lines[0]), lines[0]

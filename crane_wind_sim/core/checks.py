@@ -71,8 +71,11 @@ class NumberError(ParameterError):
 
 
 def _bound(x: float) -> str:
-    """Return x as a range bound reads: 0, 20, 0.001, 1e6, 1e-30."""
-    return f'{x:g}'.replace('e+0', 'e').replace('e+', 'e').replace('e-0', 'e-')
+    """Return x as a range bound reads: 0, 20, 3600, 0.001, 1e4, 1e6, 1e-30."""
+    text = f'{x:g}'
+    if abs(x) >= 1.0e4 and float(f'{x:.0e}') == x:
+        text = f'{x:.0e}'
+    return text.replace('e+0', 'e').replace('e+', 'e').replace('e-0', 'e-')
 
 
 def number(
@@ -117,5 +120,8 @@ def number(
         interval = f'{"(" if low_open else "["}{_bound(lo)}, {_bound(hi)}]{unit}'
         raise NumberError(name, f'must be in {interval}, got {value!r}')
     if smallest is not None and x != 0 and abs(x) < smallest:
-        raise NumberError(name, f'must be 0 or at least {_bound(smallest)}{unit} in size, got {value!r}')
+        zero = lo <= 0.0 <= hi and not (low_open and lo == 0.0)
+        size = ' in magnitude' if lo < 0.0 else ''
+        least = f'{"0 or " if zero else ""}at least {_bound(smallest)}{unit}{size}'
+        raise NumberError(name, f'must be {least}, got {value!r}')
     return int(x) if integer else float(x)
