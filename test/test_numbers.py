@@ -227,3 +227,20 @@ def test_wind_spec_numbers_are_checked(tmp_path: Path, spec: str, text: str) -> 
     assert len(lines) == 1, lines
     assert lines[0].startswith(f"crane-wind-sim: error: wind spec '{spec}': ")
     assert re.search(text, lines[0]), lines[0]
+
+
+@pytest.mark.parametrize(('module', 'override', 'text'), [
+    ('cycle_publisher', 'rate_hz:=1.0e-300', 'rate_hz must be at least 0.001 Hz, got 1e-300'),
+    ('cycle_publisher', 'start_time:=1.0e300', 'start_time must be in [-1e12, 1e12] s, got 1e+300'),
+    ('anti_sway', 'rate_hz:=1.0e-300', 'rate_hz must be 0 or at least 0.001, got 1e-300'),
+    ('anti_sway', 'damping_ratio:=.nan', 'damping_ratio must be finite, got nan'),
+    ('wind_publisher', 'source:=constant:speed=1,rate=1e-300', 'rate must be at least 0.001 Hz, got 1e-300'),
+])
+def test_the_small_executables_check_their_numbers(module: str, override: str, text: str) -> None:
+    """The cycle publisher, the anti-sway controller and the wind publisher: exit 2 and one line."""
+    result = subprocess.run([sys.executable, '-m', f'crane_wind_sim.ros.{module}', '--ros-args', '-p', override],
+                            capture_output=True, text=True, timeout=120, check=False, stdin=subprocess.DEVNULL)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert lines[-1].startswith(f'{module}: error: '), result.stderr
+    assert text in lines[-1]

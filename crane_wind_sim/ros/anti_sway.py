@@ -58,6 +58,7 @@ from sensor_msgs.msg import JointState
 from .. import interface
 from ..control import swing_frequency, zv_impulses, zvd_impulses
 from ..core import JOINT_NAMES, InputError, ParameterError
+from ..core.checks import number
 from .executable import run_node
 
 NODE_NAME = 'anti_sway'
@@ -110,10 +111,7 @@ class ControllerParams(NamedTuple):
             'swing_highpass_s': (1.0e-3, 1.0e6), 'operator_timeout': (1.0e-3, 1.0e6), 'rate_hz': (0.0, 1.0e4),
         }
         for name, (low, high) in ranges.items():
-            value = getattr(self, name)
-            if not low <= value <= high:
-                msg = f'{name} must be in [{low:g}, {high:g}], got {value!r}'
-                raise ParameterError(msg)
+            number(name, getattr(self, name), low=low, high=high, smallest=1.0e-3 if name == 'rate_hz' else None)
         return self
 
 

@@ -49,6 +49,7 @@ from std_srvs.srv import Trigger
 from .. import interface
 from ..control import PAPER_CYCLE, RAMP_S, Move, cycle_velocities
 from ..core import JOINT_NAMES, ParameterError
+from ..core.checks import number
 from .executable import run_node
 
 NODE_NAME = 'cycle_publisher'
@@ -57,6 +58,11 @@ MSGTYPE = 'sensor_msgs/msg/JointState'
 DEFAULT_RATE_HZ = 20.0
 _S = 1_000_000_000
 _T = interface.TYPESTORE.types
+
+CYCLE_LIMIT_S = 1.0e7
+"""The latest start or end of a move, s from the cycle's start."""
+CLOCK_LIMIT_S = 1.0e12
+"""The largest start_time, s of the node's clock (a wall clock reads about 1.8e9 s)."""
 
 
 def make_moves(
@@ -83,9 +89,7 @@ def make_moves(
     if not joints:
         msg = 'a cycle needs at least one move (joints is empty)'
         raise ParameterError(msg)
-    if not math.isfinite(speed_scale):
-        msg = f'speed_scale must be finite, got {speed_scale!r}'
-        raise ParameterError(msg)
+    number('speed_scale', speed_scale)
     moves = []
     for joint, start, end, speed in zip(joints, starts, ends, speeds, strict=True):
         if joint not in JOINT_NAMES:
@@ -94,6 +98,9 @@ def make_moves(
         if not all(math.isfinite(x) for x in (start, end, speed)):
             msg = f'move of {joint}: start {start!r}, end {end!r} and speed {speed!r} must be finite'
             raise ParameterError(msg)
+        number(f'move of {joint}: start', start, low=0.0, high=CYCLE_LIMIT_S, unit=' s')
+        number(f'move of {joint}: end', end, low=0.0, high=CYCLE_LIMIT_S, unit=' s')
+        number(f'move of {joint}: speed', speed * speed_scale)
         if not end > start >= 0.0:
             msg = f'move of {joint}: needs 0 <= start < end, got start {start!r} s, end {end!r} s'
             raise ParameterError(msg)
@@ -154,6 +161,8 @@ def command_schedule(
     if not rate_hz > 0.0:
         msg = f'rate_hz must be positive, got {rate_hz!r}'
         raise ParameterError(msg)
+    number('rate_hz', rate_hz, low=0.0, high=1.0e6, low_open=True, smallest=1.0e-3, unit=' Hz')
+    number('start_s', start_s, low=0.0, high=CYCLE_LIMIT_S, unit=' s')
     period_ns = round(_S / rate_hz)
     start_ns = round(start_s * _S)
     end_ns = round(cycle_end(moves) * _S)
@@ -208,6 +217,8 @@ class CyclePublisher(Node):
         if not 0.0 < rate <= 1000.0:
             msg = f'rate_hz must be in (0, 1000] Hz, got {rate!r}'
             raise ParameterError(msg)
+        number('rate_hz', rate, low=0.0, high=1000.0, low_open=True, smallest=1.0e-3, unit=' Hz')
+        number('start_time', start, low=-CLOCK_LIMIT_S, high=CLOCK_LIMIT_S, unit=' s')
         if not 0.0 <= self._ramp < 1.0e3:
             msg = f'ramp must be in [0, 1000) s, got {self._ramp!r}'
             raise ParameterError(msg)
