@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-CHILD = '''
+CHILD = """
 import resource, sys, time
 from crane_wind_sim.animate import animate_bag
 from crane_wind_sim.plot import plot_bag
@@ -29,7 +29,7 @@ else:
     frames = len(plot_bag(bag, out))
 wall = time.perf_counter() - start
 print(frames, wall, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
-'''
+"""
 
 
 def _child(bag: Path, out: Path, speed: float) -> tuple[int, float, float]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__version__ = "0.1.0"
+__version__ = '0.1.0'
 
 ENV_ID = 'crane_wind_sim/CraneWind-v0'
 """The Gymnasium environment registered on import when gymnasium is installed (envs/)."""

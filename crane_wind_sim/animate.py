@@ -31,6 +31,7 @@ from .bag import BagError, read_custom_data, read_messages
 from .bag.keys import PARAMS_KEY
 from .core import ParameterError, Snapshot
 from .core.rotation import quat_to_matrix
+from .errors import AnimationError
 from .interface import OUTPUTS, TYPESTORE, resolve
 
 FORMATS = ('.gif', '.mp4')
@@ -42,12 +43,8 @@ SIZE_PX = (640, 480)
 GIF_COLOURS = 128
 """Colours of a GIF frame's palette."""
 
-_M = TYPESTORE.types['visualization_msgs/msg/Marker']
+_M: Any = TYPESTORE.types['visualization_msgs/msg/Marker']
 _NEEDED = ('pose', 'boom_tip', 'joint_states', 'wind')
-
-
-class AnimationError(Exception):
-    """An animation that cannot be written (the format, or a missing ffmpeg)."""
 
 
 class Animation(NamedTuple):
@@ -177,7 +174,7 @@ def states(bag: Path, values: dict[str, Any], times: np.ndarray | None = None, *
     s = _read(bag)
     if times is None:
         times = frame_times(int(s['pose'].times[0]), int(s['pose'].times[-1]), speed=speed, fps=fps)
-    hook_b = config.to_sim_params(values).load.hook_offset
+    hook_b: tuple[float, ...] = config.to_sim_params(values).load.hook_offset  # type: ignore[assignment]  # set by LoadParams
     pose, tip, joints, wind = (_at(s[k], times) for k in _NEEDED)
     zero = (0.0, 0.0, 0.0)
     out = []
@@ -251,7 +248,7 @@ class _Scene:
         from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
         self.fig = Figure(figsize=(SIZE_PX[0] / 100.0, SIZE_PX[1] / 100.0), dpi=100)
-        ax = self.fig.add_axes((0.0, 0.0, 1.0, 0.9), projection='3d')
+        ax: Any = self.fig.add_axes((0.0, 0.0, 1.0, 0.9), projection='3d')  # mplot3d's Axes3D, untyped
         self.ax = ax
         self._limits(arrays)
         ax.view_init(elev=20.0, azim=-35.0)
@@ -416,7 +413,8 @@ class _Mp4Frames:
     def __init__(self, fig: Any, path: Path, fps: float) -> None:
         from matplotlib.animation import FFMpegWriter
 
-        self.writer = FFMpegWriter(fps=fps, codec='h264', extra_args=['-pix_fmt', 'yuv420p'])
+        self.writer = FFMpegWriter(fps=fps,  # type: ignore[arg-type]  # any positive frame rate is taken
+                                    codec='h264', extra_args=['-pix_fmt', 'yuv420p'])
         self.context = self.writer.saving(fig, str(path), dpi=100)
         self.context.__enter__()
 

@@ -50,10 +50,11 @@ from .bag.record import default_topics
 from .bag.shipped import CRANE_GUSTS_BAG
 from .control import PAPER_CYCLE
 from .core import ParameterError
+from .core.checks import number
 from .interface import resolve
 from .markers import TOPIC as MARKERS_TOPIC
 from .resources import share_path
-from .ros.launch import Launched, LaunchError, isolated_domain, wait_for
+from .ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, wait_for
 
 NAME = 'live-crane-cycle'
 ANIMATION = 'animation.gif'
@@ -123,7 +124,8 @@ class _Probe:
         def on_clock(msg: Any) -> None:
             self.clock_ns = msg.clock.sec * _S + msg.clock.nanosec
 
-        self.node.create_subscription(Clock, '/clock', on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.node.create_subscription(Clock, '/clock', on_clock, qos)
 
     def spin(self) -> None:
         self.executor.spin_once(timeout_sec=0.05)
@@ -179,19 +181,16 @@ def _localhost() -> Iterator[None]:
 
 
 def _check(options: DemoOptions) -> Path:
-    if not 0.0 < options.rate <= 20.0:
-        msg = f'--rate must be in (0, 20], got {options.rate!r}'
-        raise ParameterError(msg)
+    number('--rate', options.rate, low=0.0, high=20.0, low_open=True, smallest=1e-3)
+    number('--wind-offset', options.wind_offset_s, low=0.0, high=1.0e7, unit=' s')
+    if options.domain_id is not None:
+        number('--domain-id', options.domain_id, low=0, high=232, integer=True)
     wind = options.wind_bag or share_path('bags', CRANE_GUSTS_BAG)
     if not wind.exists():
         msg = f'{wind}: no such bag'
         raise ParameterError(msg)
-    if options.wind_offset_s < 0.0:
-        msg = f'--wind-offset must not be negative, got {options.wind_offset_s!r}'
-        raise ParameterError(msg)
-    if options.view_port is not None and not 1 <= options.view_port <= 65535:
-        msg = f'--view port must be in 1..65535, got {options.view_port}'
-        raise ParameterError(msg)
+    if options.view_port is not None:
+        number('--view', options.view_port, low=1, high=65535, integer=True)
     return wind
 
 
@@ -201,7 +200,7 @@ def run(options: DemoOptions = DemoOptions(), *, log: Callable[[str], None] = pr
     Raises:
         ParameterError: Bad options.
         LaunchError: A part failed to start or ended badly (its log's tail is in the message).
-        AssertionError: A part did not get ready or did not end in time (what is named).
+        LaunchTimeout: A part did not get ready or did not end in time (what is named).
     """
     wind = _check(options)
     out = options.out
@@ -289,7 +288,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
         while not probe.trigger('/cycle_publisher/start', timeout=timeout).success:
             if time.monotonic() > deadline:
                 msg = f'the cycle publisher heard no /clock within {timeout:g} s'
-                raise AssertionError(msg)
+                raise LaunchTimeout(msg)
             spin()
         probe.trigger('/crane_wind_sim_player/resume', timeout=timeout)
         wait_for(lambda: probe.clock_ns is not None, spin, timeout=timeout, what='/clock')
@@ -333,8 +332,8 @@ def summary(result: DemoResult) -> list[str]:
         if result.plots else 'plots        none',
         f'animation    {result.animation}  (the crane, rope, load and wind, {ANIMATION_SPEED:g}x real time)'
         if result.animation else 'animation    none',
-        f'validation   {result.validation}  ({"reproduced exactly" if result.passed else "NOT reproduced"}: '
-        'the bag re-simulated offline from its applied inputs, overlays)',
+        (f'validation   {result.validation}  ({"reproduced exactly" if result.passed else "NOT reproduced"}: '
+         'the bag re-simulated offline from its applied inputs, overlays)'),
         f'logs         {result.logs}  (one per process)',
         f'took {result.wall_s:.0f} s on ROS domain {result.domain_id}',
     ]

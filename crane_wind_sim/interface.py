@@ -11,10 +11,10 @@ from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
-from .bag.typestore import jazzy_typestore
 
 from .core import JOINT_NAMES, Applied, InputError, Simulation, Snapshot
 from .core.rotation import quat_to_matrix
+from .typestore import jazzy_typestore
 
 TYPESTORE = jazzy_typestore()
 _T = TYPESTORE.types
@@ -57,7 +57,8 @@ OUTPUTS: dict[str, Topic] = {
     'joint_states': Topic('joint_states', 'sensor_msgs/msg/JointState', 'output',
                           'joint positions and velocities; the winch effort is the tension'),
     'boom_tip': Topic('crane/boom_tip', 'geometry_msgs/msg/PointStamped', 'output', "the rope's upper end"),
-    'wind': Topic('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output', 'the wind at the load (after the height profile)'),
+    'wind': Topic('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output',
+                  'the wind at the load (after the height profile)'),
     'wind_force': Topic('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output', 'the wind force of eq. 14, N'),
     'effective_area': Topic('load/effective_area', 'std_msgs/msg/Float64', 'output',
                             'the area of eq. 15 across the wind, m^2'),
@@ -309,7 +310,7 @@ def deserialize(data: bytes, msgtype: str) -> Any:
     """
     try:
         return TYPESTORE.deserialize_cdr(data, msgtype)
-    except Exception as exc:  # rosbags raises assorted errors on malformed CDR
+    except Exception as exc:  # noqa: BLE001 - rosbags raises assorted errors on malformed CDR
         msg = f'malformed {msgtype} message ({len(data)} bytes): {exc}'
         raise InputError(msg) from None
 

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.optimize import root
 
 from .core.crane import boom_tip
-from .core.errors import ParameterError
+from .core.errors import InputError, ParameterError
 from .core.load import LoadModel
 from .core.params import JOINT_NAMES, SimParams
 from .core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
@@ -189,7 +189,7 @@ class _Coordinates:
         return np.concatenate((y[0:3], x[0:2], [q[j] for j in self.joints]))
 
 
-def _jacobian(f, x: np.ndarray) -> np.ndarray:  # noqa: ANN001 - a local function of an array
+def _jacobian(f, x: np.ndarray) -> np.ndarray:
     columns = []
     for i in range(x.size):
         step = RELATIVE_STEP * max(1.0, abs(x[i]))
@@ -240,7 +240,7 @@ def linearize(
         raise ParameterError(msg)
     try:
         indices = tuple(joint_index(j) for j in joints)
-    except Exception as exc:
+    except InputError as exc:
         raise ParameterError(str(exc)) from None
     op = operating_point or OperatingPoint()
     coords = _Coordinates(params, op, indices)
@@ -298,13 +298,13 @@ def minimal_state(
         y = y.copy()
         y[0:3] = rot @ y[0:3]
         y[3:6] = rot @ y[3:6]
-        y[6:10] = quat_multiply(quat_turn, tuple(float(v) for v in y[6:10]))
+        y[6:10] = quat_multiply(quat_turn, (float(y[6]), float(y[7]), float(y[8]), float(y[9])))
         q[0] -= slew_dev
     tip, tip_v, _ = (np.array(v) for v in boom_tip(
         tuple(q), tuple(qd), (0.0,) * 4, crane.pivot_radius, crane.pivot_height))
     hook_b = np.array(params.load.hook_offset)
-    quat = tuple(float(v) for v in y[6:10])
-    r = np.array(quat_to_matrix(quat))
+    quat = (float(y[6]), float(y[7]), float(y[8]), float(y[9]))
+    r: np.ndarray = np.array(quat_to_matrix(quat), dtype=float)
     w = y[10:13]
     d = y[0:3] + r @ hook_b - tip
     dd = y[3:6] + r @ _cross(w, hook_b) - tip_v
@@ -313,7 +313,7 @@ def minimal_state(
     qe = model.orientation
     rel = quat_multiply((qe[0], -qe[1], -qe[2], -qe[3]), quat)
     if rel[0] < 0.0:
-        rel = tuple(-c for c in rel)
+        rel = (-rel[0], -rel[1], -rel[2], -rel[3])
     s = math.sqrt(rel[1] ** 2 + rel[2] ** 2 + rel[3] ** 2)
     angle = 2.0 * math.atan2(s, rel[0])
     rot = np.zeros(3) if s < 1e-300 else angle / s * np.array(rel[1:])

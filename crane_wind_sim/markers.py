@@ -37,6 +37,7 @@ import numpy as np
 from . import config
 from .core import Snapshot
 from .core.errors import ParameterError
+from .core.params import IntegratorParams
 from .core.safety import PAPER_BANDS, paper_band
 from .interface import TYPESTORE, Topic
 
@@ -44,7 +45,7 @@ Vec3 = tuple[float, float, float]
 Rgba = tuple[float, float, float, float]
 
 _T = TYPESTORE.types
-_M = _T['visualization_msgs/msg/Marker']
+_M: Any = _T['visualization_msgs/msg/Marker']  # its constants (ADD, ARROW, ...) are class attributes
 
 TOPIC = Topic('~/markers', 'visualization_msgs/msg/MarkerArray', 'output',
               'the crane, rope, load, wind and tension drawn for RViz and Foxglove, at `markers.rate_hz`')
@@ -174,6 +175,9 @@ def period_ns(rate_hz: float) -> int | None:
     if not (math.isfinite(rate_hz) and rate_hz > 0.0):
         msg = f'markers.rate_hz must be positive or 0 (off), got {rate_hz!r}'
         raise ParameterError(msg)
+    if rate_hz < IntegratorParams.SMALLEST_RATE_HZ:
+        msg = f'markers.rate_hz must be 0 (off) or at least {IntegratorParams.SMALLEST_RATE_HZ:g} Hz, got {rate_hz!r}'
+        raise ParameterError(msg)
     return max(1, round(1e9 / rate_hz))
 
 
@@ -297,9 +301,9 @@ def marker_array(snap: Snapshot, params: MarkerParams, *, level: int | None = No
     text_height = _TEXT_HEIGHT * unit
     z0 = params.pivot_height
     o2 = pivot(snap.joint_positions, params.pivot_radius, z0)
-    tip = tuple(snap.boom_tip)
-    hook = tuple(snap.hook)
-    p = tuple(snap.position)
+    tip: Vec3 = tuple(snap.boom_tip)  # type: ignore[assignment]
+    hook: Vec3 = tuple(snap.hook)  # type: ignore[assignment]
+    p: Vec3 = tuple(snap.position)  # type: ignore[assignment]
 
     if abs(z0) < _EPS:
         base = _marker(header, 'crane', 0, _M.CYLINDER, action=_M.DELETE)

@@ -19,7 +19,7 @@ from crane_wind_sim.scenarios import SCENARIOS
 from crane_wind_sim.sweep.metrics import residual_swing
 
 
-def _params(scenario: str, *overrides: str):  # noqa: ANN202 - SimParams
+def _params(scenario: str, *overrides: str):
     return config.to_sim_params(config.resolve([SCENARIOS[scenario].param_path()], list(overrides)))
 
 
@@ -104,7 +104,7 @@ def test_linear_model_follows_the_simulator_for_a_small_swing() -> None:
     assert swing > 9e-3  # it did swing
 
 
-def _swing_after(p, command, until: float, since: float) -> tuple[float, float]:  # noqa: ANN001
+def _swing_after(p, command, until: float, since: float) -> tuple[float, float]:
     """Return (residual swing after since, final slew) of a run commanding slew velocity command(t, sim)."""
     sim = Simulation(p)
     dt = p.integrator.dt_ns * 1e-9

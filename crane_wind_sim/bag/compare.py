@@ -122,7 +122,8 @@ def angle_deg(q1: np.ndarray, q2: np.ndarray) -> np.ndarray:
 
 
 def quantity(name: str, unit: str, errors: np.ndarray, scale: float, scale_is: str, tol: Tolerances) -> Quantity:
-    limit, limit_is = tol.limit(name.split()[0], scale, unit)
+    """Return how errors fared against a scale and the tolerances' limit for their kind."""
+    limit, limit_is = tol.limit(name.split(maxsplit=1)[0], scale, unit)
     return Quantity(
         name, unit, int(errors.size), float(np.sqrt(np.mean(errors**2))), float(np.max(errors)),
         scale, scale_is, limit, limit_is,
@@ -130,6 +131,7 @@ def quantity(name: str, unit: str, errors: np.ndarray, scale: float, scale_is: s
 
 
 def variation(time_ns: np.ndarray, x_sim: np.ndarray, x_rec: np.ndarray) -> Variation:
+    """Return the percentage variation of X (the paper's Fig. 10), leaving out samples near X_rec = 0."""
     peak = float(np.max(np.abs(x_rec)))
     keep = np.abs(x_rec) >= FIG10_FLOOR * peak if peak > 0.0 else np.zeros(x_rec.shape, bool)
     pct = 100.0 * (x_sim[keep] - x_rec[keep]) / x_rec[keep]
@@ -155,6 +157,7 @@ def pose_quantities(
     t_ns: np.ndarray, sim: Side, rec_p: np.ndarray, rec_q: np.ndarray | None, tip: np.ndarray,
     tol: Tolerances, quantities: list[Quantity], overlays: dict[str, Any],
 ) -> Variation:
+    """Append the position and orientation quantities (and overlays); return the Fig. 10 variation."""
     scale, scale_is = swing_scale(rec_p, tip)
     quantities.append(quantity('position', 'm', np.linalg.norm(sim.position - rec_p, axis=1), scale, scale_is, tol))
     t = t_ns.astype(float)
@@ -171,11 +174,13 @@ def pose_quantities(
 
 
 def tension_quantity(sim_f: np.ndarray, rec_f: np.ndarray, weight: float, tol: Tolerances) -> Quantity:
+    """Return the rope force's error against the load's weight."""
     return quantity('tension', 'N', np.linalg.norm(sim_f - rec_f, axis=1), weight,
-                     f'the load\'s weight m g = {weight:.4g} N', tol)
+                     f"the load's weight m g = {weight:.4g} N", tol)
 
 
 def joint_quantities(sim_j: np.ndarray, rec_j: np.ndarray, tol: Tolerances) -> list[Quantity]:
+    """Return each joint's position error against its recorded range."""
     out = []
     for i, name in enumerate(JOINT_NAMES):
         span = float(np.ptp(rec_j[:, i]))

@@ -49,6 +49,8 @@ from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from ..core.checks import NumberError, number
+from ..errors import one_line
 from ..interface import OUTPUTS, input_topics, resolve
 from .errors import BagError
 from .reader import bag_info, read_messages, read_raw
@@ -129,7 +131,7 @@ def _check_name(name: str) -> None:
     try:
         validate_full_topic_name(name)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid topic {name!r}: {" ".join(str(err).split())}'
+        msg = f'invalid topic {name!r}: {one_line(err)}'
         raise BagError(msg) from None
 
 
@@ -168,7 +170,7 @@ class _Plan(NamedTuple):
     topics: dict[str, _Topic]
     start_ns: int
     end_ns: int | None
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count, as rosbags names it
 
 
 def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -> _Plan:
@@ -180,22 +182,22 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
 
     """
     bag = options.bag
-    if not options.rate > 0.0 or options.rate > 1.0e6:
-        msg = f'rate must be in (0, 1e6], got {options.rate!r}'
-        raise BagError(msg)
-    if options.clock_hz is not None and not 0.0 < options.clock_hz <= 1.0e4:
-        msg = f'clock rate must be in (0, 1e4] Hz, got {options.clock_hz!r}'
-        raise BagError(msg)
-    if options.start_offset_s < 0.0:
-        msg = f'start offset must not be negative, got {options.start_offset_s!r} s'
-        raise BagError(msg)
-    if options.playback_duration_s is not None and not options.playback_duration_s > 0.0:
-        msg = f'playback duration must be positive, got {options.playback_duration_s!r} s'
-        raise BagError(msg)
+    try:
+        number('rate', options.rate, low=0.0, high=1.0e6, low_open=True, smallest=1e-3)
+        if options.clock_hz is not None:
+            number('clock rate', options.clock_hz, low=0.0, high=1.0e4, low_open=True, smallest=1e-3,
+                   unit=' Hz')
+        number('start offset', options.start_offset_s, low=0.0, high=1.0e9, unit=' s')
+        if options.playback_duration_s is not None:
+            number('playback duration', options.playback_duration_s, low=0.0, high=1.0e9, low_open=True,
+                   smallest=1e-3, unit=' s')
+        number('delay', options.delay_s, low=0.0, high=1.0e6, unit=' s')
+    except NumberError as exc:
+        raise BagError(str(exc)) from None
     try:
         validate_node_name(options.node_name)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid node name {options.node_name!r}: {" ".join(str(err).split())}'
+        msg = f'invalid node name {options.node_name!r}: {one_line(err)}'
         raise BagError(msg) from None
     info = bag_info(bag)
     present = {t.topic: t for t in info.topics}
@@ -218,7 +220,7 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
             msg = f'{bag}: topic {t.topic!r} has type {t.msgtype!r}, expected {expected!r}'
             raise BagError(msg)
         selected[t.topic] = _Topic(t.topic, published, t.msgtype, publisher_qos(t.qos))
-    types = {t.name: t.msgtype for t in selected.values()}
+    types = {s.name: s.msgtype for s in selected.values()}
     first: int | None = None
     count = 0
     for m in read_messages(bag, topics=types) if types else ():
@@ -227,11 +229,11 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
     if first is None:
         msg = f'{bag}: no messages to play'
         raise BagError(msg)
-    for t in selected.values():
+    for chosen in selected.values():
         try:
-            message_class(t.msgtype)
+            message_class(chosen.msgtype)
         except BagError as err:
-            msg = f'{bag}: topic {t.name!r}: {err}'
+            msg = f'{bag}: topic {chosen.name!r}: {err}'
             raise BagError(msg) from None
     start = first + round(options.start_offset_s * _S)
     end = None if options.playback_duration_s is None else start + round(options.playback_duration_s * _S)

@@ -13,9 +13,9 @@ from rosbags.interfaces import (
     QosReliability,
     QosTime,
 )
-
 from rosbags.rosbag2.metadata import dump_qos_v9
 
+from ..errors import one_line
 from .errors import BagError
 
 if TYPE_CHECKING:
@@ -141,7 +141,7 @@ def parse_qos(text: str) -> list[Qos]:
     try:
         items = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        problem = ' '.join(str(err).split())
+        problem = one_line(err)
         msg = f'QoS profiles are not valid YAML: {problem}'
         raise BagError(msg) from None
     if not isinstance(items, list) or not items:

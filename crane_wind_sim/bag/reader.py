@@ -14,6 +14,7 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader
 
+from ..errors import one_line
 from .errors import BagError
 from .typestore import jazzy_typestore
 from .writer import STATE_KEY, STATE_RECORDING, is_being_written
@@ -51,7 +52,7 @@ class TopicInfo(NamedTuple):
 
     topic: str
     msgtype: str
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count
     qos: list[Qos]
     """Offered QoS profiles recorded for it (empty if the bag has none)."""
     digest: str
@@ -63,7 +64,7 @@ class BagInfo(NamedTuple):
 
     path: Path
     topics: list[TopicInfo]
-    count: int
+    count: int  # type: ignore[assignment]  # a field named as tuple.count
     start_ns: int
     """Log time of the first message (0 for an empty bag)."""
     end_ns: int
@@ -73,10 +74,10 @@ class BagInfo(NamedTuple):
 
 def _problem(err: BaseException) -> str:
     """Describe an exception on one line, naming its type unless it is one of rosbags' own."""
-    text = ' '.join(str(err).split())
-    if type(err).__module__.startswith('rosbags.'):
-        return text or type(err).__name__
-    return f'{type(err).__name__}: {text}' if text else type(err).__name__
+    text = one_line(err)
+    if type(err).__module__.startswith('rosbags.') or not str(err).strip():
+        return text
+    return f'{type(err).__name__}: {text}'
 
 
 def _check_path(path: Path) -> None:

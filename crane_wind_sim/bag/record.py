@@ -61,6 +61,8 @@ from rclpy.validate_node_name import validate_node_name
 from rosgraph_msgs.msg import Clock
 
 from .. import __version__, config
+from ..core.checks import NumberError, number
+from ..errors import one_line
 from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -121,8 +123,10 @@ class RecordSummary(NamedTuple):
 
 
 def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> list[str]:
-    """Return the topics recorded by default: the node's inputs, outputs and applied inputs (what
-    validate replays exactly, its parameter changes among them), /clock and /diagnostics."""
+    """Return the topics recorded by default: the node's inputs, outputs and applied inputs, /clock, /diagnostics.
+
+    The applied inputs (its parameter changes among them) are what validate replays exactly.
+    """
     names = [resolve(t.name, namespace=namespace, node=node) for t in INPUTS.values()]
     names += [resolve(t.name, namespace=namespace, node=node) for t in OUTPUTS.values()]
     names += [resolve(t.name, namespace=namespace, node=node) for t in APPLIED.values()]
@@ -290,7 +294,8 @@ class Recorder(Node):
         self._reliable[topic] = qos.reliability == ReliabilityPolicy.RELIABLE
         self.counts[topic] = 0
         self._recorded[topic] = self.create_subscription(
-            cls, topic, lambda data, info, t=topic: self._on_message(t, data, info), qos, raw=True
+            cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),  # type: ignore[misc,arg-type]
+            qos, raw=True,
         )
         kind = 'reliable' if self._reliable[topic] else 'best effort'
         self._log(f'recording {topic} [{msgtype}] ({kind}, {len(infos)} publisher(s))')
@@ -416,7 +421,7 @@ def _check_topics(topics: Iterable[str]) -> None:
         try:
             validate_full_topic_name(topic)
         except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-            msg = f'invalid topic {topic!r}: {" ".join(str(err).split())}'
+            msg = f'invalid topic {topic!r}: {one_line(err)}'
             raise BagError(msg) from None
 
 
@@ -442,9 +447,14 @@ def record(
             /clock came within clock_wait_s with use_sim_time.
 
     """
-    if not options.flush_interval_s > 0.0:
-        msg = f'flush interval must be positive, got {options.flush_interval_s!r} s'
-        raise BagError(msg)
+    try:
+        number('flush interval', options.flush_interval_s, low=0.0, high=1.0e6, low_open=True, smallest=1e-3,
+               unit=' s')
+        number('clock wait', options.clock_wait_s, low=0.0, high=1.0e6, unit=' s')
+        if options.duration_s is not None:
+            number('duration', options.duration_s, low=0.0, high=1.0e9, low_open=True, smallest=1e-3, unit=' s')
+    except NumberError as exc:
+        raise BagError(str(exc)) from None
     topics = tuple(options.topics) or tuple(
         default_topics(namespace=options.namespace, node=options.node)
     )
@@ -452,7 +462,7 @@ def record(
     try:
         validate_node_name(options.node)
     except Exception as err:  # noqa: BLE001 - rclpy raises its own exception types
-        msg = f'invalid node name {options.node!r}: {" ".join(str(err).split())}'
+        msg = f'invalid node name {options.node!r}: {one_line(err)}'
         raise BagError(msg) from None
     wanted = set(topics)
 

@@ -352,7 +352,7 @@ def _applied_item(bag: Path, m: Any, kind: str) -> tuple[int, Any]:
             return stamp, (bool(len(m.msg.new_parameters)), parameter_values(m.msg))
         if kind == 'joint_commands':
             value: Any = applied_joints(m.msg)
-            check_applied(Applied(*value, (0.0, 0.0, 0.0)))
+            check_applied(Applied(value[0], value[1], (0.0, 0.0, 0.0)))
         else:
             v = m.msg.vector
             value = (float(v.x), float(v.y), float(v.z))
@@ -542,7 +542,7 @@ def _align_wind(
             found.append(t)
             continue
         shown = [t + j * dt_ns for j in range(MAX_WIND_SHIFT_TICKS + 1)
-                 if np.array_equal(recorded.get(t + (j + 1) * dt_ns), expected)]
+                 if (shown_at := recorded.get(t + (j + 1) * dt_ns)) is not None and np.array_equal(shown_at, expected)]
         found.append(shown[0] if shown else None)
     winds = [i for i, (_, key, _) in enumerate(inputs) if key in ('wind_speed', 'wind_velocity')]
     for i, nxt in reversed(list(zip(winds, [*winds[1:], None], strict=True))):  # last first
@@ -550,8 +550,9 @@ def _align_wind(
             later = found[nxt] if nxt is not None else None
             t = inputs[i][0]
             found[i] = later if later is not None and 0 <= later - t <= limit else t
-    moved = sum(1 for (t, _, _), f in zip(inputs, found, strict=True) if f != t)
-    return [(f, key, msg) for (_, key, msg), f in zip(inputs, found, strict=True)], moved
+    placed = [t if f is None else f for (t, _, _), f in zip(inputs, found, strict=True)]
+    moved = sum(1 for (t, _, _), f in zip(inputs, placed, strict=True) if f != t)
+    return [(f, key, msg) for (_, key, msg), f in zip(inputs, placed, strict=True)], moved
 
 
 # Re-simulating ----------------------------------------------------------------------------
@@ -758,7 +759,7 @@ def _nothing_to_compare(bag: Path, namespace: str) -> BagError:
 
 def _duration_ns(bag: Path, series: dict[str, _Series], dt_ns: int) -> int:
     ends = [float(np.nanmax(s.time_ns)) for k, s in series.items() if s.time_ns.size and k not in ('wind', 'boom_tip')]
-    duration_ns = int(math.ceil(max(ends) / dt_ns)) * dt_ns if ends else 0
+    duration_ns = math.ceil(max(ends) / dt_ns) * dt_ns if ends else 0
     if duration_ns <= 0:
         msg = f'{bag}: the recorded samples end at sim time 0, nothing to simulate'
         raise BagError(msg)
@@ -960,8 +961,8 @@ def format_report(report: Report) -> str:
         )
     lines = [
         head,
-        f'{"quantity":<16}{"unit":<6}{"samples":>8}{"RMS error":>13}{"max error":>13}'
-        f'{"max/scale":>12}  scale; limit',
+        (f'{"quantity":<16}{"unit":<6}{"samples":>8}{"RMS error":>13}{"max error":>13}'
+         f'{"max/scale":>12}  scale; limit'),
     ]
     for q in report.quantities:
         mark = '' if q.passed else '  FAIL'

@@ -24,10 +24,10 @@ from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
 from .rotation import quat_to_matrix
 from .simulation import (
-    ABSURD_WIND,
     A_CRANE,
     A_TIP,
     A_WIND,
+    ABSURD_WIND,
     Simulation,
     compiled_tick,
     joint_index,
@@ -185,7 +185,7 @@ class Batch:
         self.advance_ticks(commands, np.asarray(wind, dtype=float).reshape(self.n, 1, 3), only=only)
 
     def advance_ticks(self, commands: np.ndarray, winds: np.ndarray, *, only: np.ndarray | None = None) -> None:
-        """Advance every simulation winds.shape[1] ticks, holding the velocity commands (n, joints), with winds (n, ticks, 3).
+        """Advance every simulation winds.shape[1] ticks: winds (n, ticks, 3), velocity commands (n, joints) held.
 
         One compiled call (batch_ticks) for all. Commands are clamped to the speed limits, as
         Simulation.command_velocity does. With only (n booleans), the simulations where it is
@@ -227,7 +227,7 @@ class Batch:
                     msg = f'energy blow-up at t = {t_s + dt_ns * 1e-9:.9g} s'  # at the bound to the last bit
                     raise DivergenceError(msg)
                 check(int(self._status[i]), t_s + t_at, h_at, err, integ.max_steps_per_tick)
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001 - any fault of one sim: its state is put back, then raised
                 self.y, self.q, self.qd, self.h, self.args = before
                 msg = f'simulation {i} of the batch: {exc}'
                 raise type(exc)(msg) from None

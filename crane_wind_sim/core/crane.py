@@ -1,12 +1,15 @@
 """Crane kinematics: the boom tip (the rope's upper end) from the joints (paper section 4).
 
-    rho   = R0 + l cos(beta)
-    Gamma = (rho cos(alpha), rho sin(alpha), Z0 + l sin(beta))
+rho   = R0 + l cos(beta)
+Gamma = (rho cos(alpha), rho sin(alpha), Z0 + l sin(beta))
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+
+import numpy as np
 
 from .jit import jit
 
@@ -15,9 +18,9 @@ Vec3 = tuple[float, float, float]
 
 @jit
 def boom_tip(
-    q: tuple[float, ...],
-    qd: tuple[float, ...],
-    qdd: tuple[float, ...],
+    q: Sequence[float] | np.ndarray,
+    qd: Sequence[float] | np.ndarray,
+    qdd: Sequence[float] | np.ndarray,
     pivot_radius: float,
     pivot_height: float,
 ) -> tuple[Vec3, Vec3, Vec3]:

@@ -251,14 +251,21 @@ class Applied(NamedTuple):
     position: tuple[float, ...]
     wind: Vec3
 
+    def same_commands(self, other: Applied | None) -> bool:
+        """Tell whether other holds the same joint commands (NaN equal to NaN)."""
+        return other is not None and _same(self.velocity, other.velocity) and _same(self.position, other.position)
+
+    def same_wind(self, other: Applied | None) -> bool:
+        """Tell whether other holds the same wind."""
+        return other is not None and _same(self.wind, other.wind)
+
     def same_as(self, other: Applied | None) -> bool:
         """Tell whether other holds the same numbers (NaN equal to NaN)."""
-        return other is not None and _same(self.velocity, other.velocity) and _same(
-            self.position, other.position) and _same(self.wind, other.wind)
+        return self.same_commands(other) and self.same_wind(other)
 
 
 def _same(a: tuple[float, ...], b: tuple[float, ...]) -> bool:
-    return len(a) == len(b) and all(x == y or (x != x and y != y) for x, y in zip(a, b))
+    return len(a) == len(b) and all(x == y or (math.isnan(x) and math.isnan(y)) for x, y in zip(a, b))
 
 
 def check_applied(applied: Applied) -> Applied:
@@ -315,7 +322,7 @@ def _tip_anemometer(params: SimParams) -> bool:
 
 
 def piece_args(params: SimParams, consts: np.ndarray) -> np.ndarray:
-    """Return a piece's argument array (layout A_*) with the constants, the crane and the tip flag; calm, joints zero."""
+    """Return a piece's argument array (layout A_*): the constants, the crane and the tip flag; calm, joints zero."""
     args = np.zeros(N_ARGS)
     args[:N_CONSTS] = consts
     args[A_CRANE] = params.crane.pivot_radius
@@ -414,7 +421,7 @@ class Simulation:
         quat = bryant_to_quat(*p.initial.bryant_angles)
         r = quat_to_matrix(quat)
         h = p.load.hook_offset
-        rh = [sum(r[i][k] * h[k] for k in range(3)) for i in range(3)]  # type: ignore[index]
+        rh = [sum(r[i][k] * h[k] for k in range(3)) for i in range(3)]  # type: ignore[index,misc]
         y = np.zeros(STATE_SIZE)
         y[0:3] = [hook[i] - rh[i] for i in range(3)]
         y[6:10] = quat
@@ -598,10 +605,14 @@ class Simulation:
         wind = applied.wind
         args = piece_args(p, self._model.consts)
         args[A_WIND:A_WIND + 3] = wind
-        if self._integrate is integrate:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(applied, args)
-        else:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(applied, args)
+        try:
+            if self._integrate is integrate:
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(applied, args)
+            else:
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(applied, args)
+        except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
+            msg = f'the integrator divided by zero in the tick at t = {self._time_ns * 1e-9:.6g} s'
+            raise IntegrationError(msg) from None
         # The divergence guard: a non-finite state, or more kinetic energy than possible.
         check_state(y, p.load.mass, self._model.inertia, self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
         self._y = y
@@ -651,7 +662,7 @@ class Simulation:
                 h = min(h, piece.duration)
             piece_args = args.copy()
             y, stats = self._integrate(
-                lambda t, s, a=piece_args: piece_rhs(t, s, a), 0.0, y, piece.duration,
+                lambda t, s, a=piece_args: piece_rhs(t, s, a), 0.0, y, piece.duration,  # type: ignore[misc]
                 rtol=integ.rtol, atol=integ.atol, first_step=h, max_steps=integ.max_steps_per_tick,
             )
             h = stats.next_step

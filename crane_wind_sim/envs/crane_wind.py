@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 from .. import config
-from ..core import JOINT_NAMES, ParameterError, SimParams, Simulation
+from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
 from ..core.simulation import A_WIND, joint_index, piece_args
 from ..core.wind import Kaimal
@@ -33,7 +33,7 @@ Reward = Callable[[np.ndarray, np.ndarray, float], Any]
 def resolve_params(
     params: SimParams | None, param_files: Sequence[str | Path], overrides: Sequence[str]
 ) -> SimParams:
-    """Return the parameters: params as given, or the node's parameter files and -p overrides mapped as the node maps them.
+    """Return params as given, or the node's parameter files and -p overrides mapped as the node maps them.
 
     Raises:
         ParameterError: Both params and files or overrides, or a bad file or value.
@@ -116,7 +116,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.params = resolve_params(params, param_files, overrides)
         try:
             self.joints = tuple(JOINT_NAMES[joint_index(j)] for j in joints)
-        except Exception as exc:
+        except InputError as exc:
             raise ParameterError(str(exc)) from None
         if not self.joints or len(set(self.joints)) != len(self.joints):
             msg = f'joints must name distinct joints of {", ".join(JOINT_NAMES)}, got {list(joints)!r}'
@@ -174,7 +174,9 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.simulation.set_wind((w[0], w[1], w[2]))
         self._args[A_WIND:A_WIND + 3] = w
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode at the parameters' initial state, at rest; a new turbulence if random_turbulence."""
         super().reset(seed=seed)
         spec = reseeded(self.wind, self.np_random) if self.random_turbulence else self.wind
@@ -186,7 +188,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._observe(), {'time_s': 0.0}
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Command the joints' velocities, advance ticks_per_step ticks; return (obs, reward, terminated, truncated, info)."""
+        """Command the joints' velocities, advance ticks_per_step ticks; return obs, reward, flags and info."""
         act = np.asarray(action, dtype=np.float64).reshape(len(self._indices))
         sim = self.simulation
         base = self._step * self.ticks_per_step

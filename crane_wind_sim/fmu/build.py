@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .. import config
+from ..errors import FmuError
 
 PARAMETER_FILE = 'crane_wind_sim_parameters.yaml'
 """The baked parameter file's name in the FMU's resources."""
@@ -41,10 +42,6 @@ class {MODEL_NAME}(CraneWindSimSlave):
             ctypes.pythonapi.Py_IncRef(ctypes.py_object(globals()))
         super().__init__(**kwargs)
 '''
-
-
-class FmuError(Exception):
-    """The FMU could not be built."""
 
 
 def build_fmu(out: str | Path, *, param_files: Sequence[str | Path] = (), overrides: Sequence[str] = (),
@@ -76,7 +73,7 @@ def build_fmu(out: str | Path, *, param_files: Sequence[str | Path] = (), overri
         partial = out.with_name(f'.{out.stem}.partial.fmu')
         try:
             FmuBuilder.build_FMU(script, dest=partial, project_files=[params])
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - pythonfmu raises assorted types; one line names it
             partial.unlink(missing_ok=True)
             msg = f'{out}: building the FMU failed: {exc}'
             raise FmuError(msg) from None
@@ -84,7 +81,7 @@ def build_fmu(out: str | Path, *, param_files: Sequence[str | Path] = (), overri
     return out
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001 - argparse's own type
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Add the `fmu` subcommand to the CLI's subparsers."""
     p = sub.add_parser(
         'fmu', help='build an FMI 2.0 co-simulation FMU of the simulator (for co-simulation tools)',

@@ -14,8 +14,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import NamedTuple
 
-from ..core import JOINT_NAMES, Snapshot
-from ..core import safety
+from ..core import JOINT_NAMES, Snapshot, safety
 from ..core.safety import Assessment, LiftParams
 
 
@@ -338,8 +337,8 @@ def load_moment_status(
     wind_values: tuple[tuple[str, str], ...] = (
         ('3 s gust at the boom tip (m/s)', _f(gust, '.4g')),
         ('paper wind band', 'n/a' if assessment is None else assessment.band.action),
-        ('paper wind limits (m/s)', f'{safety.NORMAL_LIMIT:g} restricted, {safety.ANCHOR_LIMIT:g} anchor and halve '
-         f'the load, {safety.STOP_LIMIT:g} stop'),
+        ('paper wind limits (m/s)', (f'{safety.NORMAL_LIMIT:g} restricted, {safety.ANCHOR_LIMIT:g} anchor and halve '
+                                     f'the load, {safety.STOP_LIMIT:g} stop')),
         ('EN 13000 permissible wind (m/s)', f'{lift.permissible_wind_speed:.4g}'),
     )
     if lift.chart is None:

@@ -36,6 +36,7 @@ from ..bag.errors import BagError
 from ..bag.record import NOT_WITH_ALL, default_topics, subscription_qos
 from ..bag.runtime import install_stop_signals, log_line, message_class, restore_signals
 from ..bag.typestore import jazzy_typestore
+from ..errors import ViewError
 from ..interface import resolve
 from ..markers import TOPIC as MARKERS_TOPIC
 
@@ -48,10 +49,6 @@ DISCOVERY_PERIOD_S = 0.1
 NODE_NAME = 'crane_wind_sim_view'
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
-
-
-class ViewError(Exception):
-    """A problem to report on one line: a bad option, or a server that cannot start."""
 
 
 class ViewOptions(NamedTuple):
@@ -144,7 +141,7 @@ class Viewer(Node):
             self.counts[topic] += 1
 
         self._served[topic] = self.create_subscription(
-            cls, topic, on_message, subscription_qos([x.qos_profile for x in infos]), raw=True
+            cls, topic, on_message, subscription_qos([x.qos_profile for x in infos]), raw=True,  # type: ignore[arg-type]
         )
         self._log(f'serving {topic} [{msgtype}]')
 

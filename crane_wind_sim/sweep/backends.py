@@ -9,6 +9,7 @@ cluster), after which the sweep stops and can be resumed.
 - ProcessBackend: concurrent.futures.ProcessPoolExecutor on the local cores. Workers are forked
   from this process after it has loaded the core's compiled code, so each starts warm (forkserver,
   each worker warming itself, when this process has other threads and forking would be unsafe).
+  They die with their parent (even one killed with SIGKILL) and do not hold its directory lock.
 - DaskBackend: a dask.distributed cluster at an address (`--scheduler`); the spec is scattered
   to the workers once and each run is a task keyed by the spec's digest and the run's index.
 """
@@ -103,8 +104,31 @@ class SerialBackend:
         """Nothing to stop."""
 
 
-def _worker_init(warm: bool) -> None:
+PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal the calling process gets when its parent dies (Linux)."""
+
+
+def die_with_parent(parent: int | None) -> None:
+    """Have the kernel SIGKILL this process when its parent dies (Linux; elsewhere nothing).
+
+    A sweep killed with SIGKILL cannot stop its pool: without this its workers would live on,
+    taking cores. parent is the pid this process was forked from: if it is already gone (it died
+    before the call), exit at once.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
+
+
+def _worker_init(warm: bool, parent: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops the pool
+    die_with_parent(parent)
     if warm:
         warm_up()
 
@@ -124,7 +148,7 @@ class ProcessBackend:
         self.description = f'{workers} local worker process{"es" if workers != 1 else ""} ({method})'
         self._pool = cf.ProcessPoolExecutor(
             max_workers=workers, mp_context=multiprocessing.get_context(method),
-            initializer=_worker_init, initargs=(not fork,),
+            initializer=_worker_init, initargs=(not fork, os.getpid() if fork else None),
         )
 
     def submit(self, run: RunDef) -> cf.Future[RunResult]:
@@ -193,7 +217,7 @@ class DaskBackend:
         try:
             self._client.wait_for_workers(1, timeout=60)
             version, jit = self._client.submit(_probe, pure=False).result(timeout=120)
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - whatever the cluster raises, it cannot run the sweep
             self._client.close()
             msg = f'the workers of the Dask cluster at {address} cannot run crane_wind_sim: {type(exc).__name__}: {exc}'
             raise SweepError(msg) from None
@@ -222,7 +246,7 @@ class DaskBackend:
         """Submit the run as a task."""
         key = f'{self._key}-{run.number}'
         future = self._client.submit(execute_run, self._spec, run, key=key, pure=False, retries=0)
-        self._submitted[future.key] = future
+        self._submitted[str(future.key)] = future
         return future
 
     def wait(self, futures: Iterable[Any], timeout: float) -> set[Any]:
@@ -247,7 +271,7 @@ class DaskBackend:
             return result
         except self._d.KilledWorker as exc:
             return RunResult(run.number, run.seed, 'failed', None, f'KilledWorker: {exc}')
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - the cluster's errors end the sweep, resumable
             msg = (f'the Dask cluster failed run {run.number}: {type(exc).__name__}: {exc}; '
                    'finished runs are kept: run the sweep again to resume')
             raise SweepError(msg) from None

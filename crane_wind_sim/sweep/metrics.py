@@ -44,7 +44,7 @@ METRICS: tuple[Metric, ...] = (
     Metric('time_above_en13000_s', 'time the 3-s gust was above it, s'),
     Metric('max_utilisation_pct', 'largest load-chart utilisation: tension / g over the rated load at the '
            "load's working radius, %; nan without a load chart"),
-    Metric('max_utilisation_radius_m', 'the working radius (the load\'s distance from the slew axis) then, m'),
+    Metric('max_utilisation_radius_m', "the working radius (the load's distance from the slew axis) then, m"),
 )
 """The metrics of a run, in table order."""
 

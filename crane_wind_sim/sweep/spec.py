@@ -44,6 +44,7 @@ import yaml
 
 from .. import config
 from ..control.cycle import PAPER_CYCLE, RAMP_S, Move
+from ..core.checks import NumberError, number
 from ..core.errors import ParameterError
 from ..core.params import JOINT_NAMES
 from ..core.wind import EOG_PERIOD, TURBULENCE_CLASSES
@@ -328,14 +329,13 @@ def _integer(ctx: _Ctx, where: str, value: Any, low: int, high: int) -> int:
     return value
 
 
-def _number(ctx: _Ctx, where: str, value: Any, low: float, high: float, *, open_low: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ctx.fail(where, f'must be a number, got {value!r}')
-    number = float(value)
-    if not math.isfinite(number) or number > high or number < low or (open_low and number == low):
-        bracket = '(' if open_low else '['
-        raise ctx.fail(where, f'must be in {bracket}{low:g}, {high:g}], got {number!r}')
-    return number
+def _number(ctx: _Ctx, where: str, value: Any, low: float | None, high: float | None, *,
+            open_low: bool = False) -> float:
+    """Return value if it passes the package's check of numbers (None: the largest magnitude it takes)."""
+    try:
+        return number(where, value, low=low, high=high, low_open=open_low)
+    except NumberError as exc:
+        raise ctx.fail(where, exc.problem) from None
 
 
 def _flatten(prefix: str, tree: Mapping[str, Any], out: dict[str, Any]) -> None:
@@ -386,7 +386,7 @@ def _base(ctx: _Ctx, base: Any, base_dir: Path) -> dict[str, Any]:
 
 
 def _cycle(ctx: _Ctx, cycle: Any) -> tuple[Move, ...]:
-    if cycle is None or cycle == 'none' or cycle == []:
+    if cycle is None or cycle in ('none', []):
         return ()
     if cycle == 'paper':
         return PAPER_CYCLE
@@ -419,18 +419,18 @@ def _cycle(ctx: _Ctx, cycle: Any) -> tuple[Move, ...]:
 
 def _check_sweep_value(spec: ParamSpec, value: Any) -> Any:
     """Return value if it suits the sweep parameter spec (ROS typing rules); raise ParameterError."""
-    kind = config._kind_of(value)  # the same typing rules as the node's parameters
+    kind = config.kind_of(value)  # the same typing rules as the node's parameters
     if kind != spec.kind:
         hint = ' (write it with a decimal point)' if spec.kind == 'double' and kind == 'integer' else ''
         msg = f'parameter {spec.name!r} must be a {spec.kind}, got {kind} {value!r}{hint}'
         raise ParameterError(msg)
-    if spec.kind in ('double', 'integer'):
-        if isinstance(value, float) and math.isnan(value):
-            msg = f'parameter {spec.name!r} must not be NaN'
-            raise ParameterError(msg)
-        if (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high):
-            msg = f'parameter {spec.name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
-            raise ParameterError(msg)
+    if spec.kind == 'double':
+        config.check_double(spec, spec.name, value)
+    if spec.kind == 'integer' and (
+        (spec.low is not None and value < spec.low) or (spec.high is not None and value > spec.high)
+    ):
+        msg = f'parameter {spec.name!r} = {value!r} is outside [{spec.low!r}, {spec.high!r}]'
+        raise ParameterError(msg)
     if spec.choices is not None and value not in spec.choices:
         msg = f'parameter {spec.name!r} must be one of {", ".join(spec.choices)}, got {value!r}'
         raise ParameterError(msg)
@@ -502,7 +502,7 @@ def _form(ctx: _Ctx, where: str, entry: Any, kind: str, check: Any) -> Form:
             w = entry['weights']
             if not isinstance(w, list) or len(w) != len(values):
                 raise ctx.fail(f'{where}.weights', f'must be a list of {len(values)} numbers, got {w!r}')
-            weights = tuple(_number(ctx, f'{where}.weights[{i}]', x, 0.0, math.inf) for i, x in enumerate(w))
+            weights = tuple(_number(ctx, f'{where}.weights[{i}]', x, 0.0, None) for i, x in enumerate(w))
             total = sum(weights)
             if not total > 0.0:
                 raise ctx.fail(f'{where}.weights', f'must not all be zero, got {w!r}')
@@ -513,8 +513,8 @@ def _form(ctx: _Ctx, where: str, entry: Any, kind: str, check: Any) -> Form:
     if not isinstance(arg, list) or len(arg) != 2:
         names = {'uniform': 'LOW, HIGH', 'normal': 'MEAN, STD', 'weibull': 'SHAPE, SCALE'}[form]
         raise ctx.fail(at, f'must be a list [{names}], got {arg!r}')
-    a = _number(ctx, f'{at}[0]', arg[0], -math.inf, math.inf)
-    b = _number(ctx, f'{at}[1]', arg[1], -math.inf, math.inf)
+    a = _number(ctx, f'{at}[0]', arg[0], None, None)
+    b = _number(ctx, f'{at}[1]', arg[1], None, None)
     if form == 'uniform':
         if a > b:
             raise ctx.fail(at, f'LOW {a!r} is above HIGH {b!r}')
@@ -544,10 +544,45 @@ def _records(ctx: _Ctx, parameters: tuple[tuple[str, Form], ...], base_dir: Path
     return tuple(out)
 
 
+# The grid points of a spec (runs.py builds the runs on them) ------------------------------
+
+Values = tuple[tuple[str, Any], ...]
+"""(name, value) of a run's or a grid point's parameters, in the spec's order."""
+
+
+def point_indices(spec: SweepSpec, point: int) -> tuple[int, ...]:
+    """Return the index along each grid axis of a grid point."""
+    sizes = [len(f.values) for _, f in spec.axes]
+    out = []
+    for size in reversed(sizes):
+        point, k = divmod(point, size)
+        out.append(k)
+    return tuple(reversed(out))
+
+
+def point_values(spec: SweepSpec, point: int) -> Values:
+    """Return (name, value) of the fixed and grid parameters at a grid point, in the spec's order."""
+    indices = iter(point_indices(spec, point))
+    out = []
+    for name, form in spec.parameters:
+        if isinstance(form, Fixed):
+            out.append((name, form.value))
+        elif isinstance(form, Grid):
+            out.append((name, form.values[next(indices)]))
+    return tuple(out)
+
+
+def node_values(spec: SweepSpec, values: Values) -> dict[str, Any]:
+    """Return the node's parameters of a run: the base with the run's own node parameters on top."""
+    out = dict(spec.base)
+    for name, value in values:
+        if name in config.SPECS:
+            out[name] = value
+    return out
+
+
 def _check_points(ctx: _Ctx, spec: SweepSpec) -> None:
     """Build the node parameters of every grid point once, so that a bad combination fails now."""
-    from .runs import node_values, point_values
-
     for point in range(spec.points):
         values = point_values(spec, point)
         try:

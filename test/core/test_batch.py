@@ -14,7 +14,7 @@ from crane_wind_sim.scenarios import SCENARIOS
 from crane_wind_sim.sweep.metrics import rope_angles
 
 
-def _params(*overrides: str):  # noqa: ANN202 - SimParams
+def _params(*overrides: str):
     return config.to_sim_params(config.resolve([SCENARIOS['paper-crane-cycle'].param_path()], list(overrides)))
 
 
@@ -101,7 +101,7 @@ def test_a_failing_sim_is_named_and_the_batch_kept() -> None:
     assert batch.time_ns.tolist() == [0, 0]
 
     batch = Batch(_params(), 2)
-    batch._energy[4] = -1.0  # noqa: SLF001 - a bound every state passes
+    batch._energy[4] = -1.0
     with pytest.raises(DivergenceError, match=r'simulation 0 of the batch: energy blow-up at t = 0.01 s'):
         batch.advance_ticks(np.full((2, 4), 0.2), np.zeros((2, 3, 3)))
     assert batch.time_ns.tolist() == [0, 0] and batch.qd.tolist() == [[0.0] * 4] * 2

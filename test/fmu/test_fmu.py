@@ -89,12 +89,11 @@ def test_fmu_and_simulate_give_the_same_trajectory(crane_fmu: Path, tmp_path: Pa
         pose = recorded['/load/pose'][t_ns].pose
         p, q = pose.position, pose.orientation
         position = max(position, math.dist((p.x, p.y, p.z), [row[f'load.position.{a}'] for a in 'xyz']))
-        orientation = max(orientation, max(abs(a - row[f'load.orientation.{k}'])
-                                           for a, k in zip((q.w, q.x, q.y, q.z), 'wxyz')))
+        orientation = max(orientation, *(abs(a - row[f'load.orientation.{k}']) for a, k in zip((q.w, q.x, q.y, q.z), 'wxyz')))
         f = recorded['/rope/tension'][t_ns].wrench.force
         tension = max(tension, abs(math.hypot(f.x, f.y, f.z) - row['rope.tension']))
         js = recorded['/joint_states'][t_ns]
-        joints = max(joints, max(abs(js.position[js.name.index(j)] - row[f'joint_states.{j}']) for j in JOINT_NAMES))
+        joints = max(joints, *(abs(js.position[js.name.index(j)] - row[f'joint_states.{j}']) for j in JOINT_NAMES))
     assert position <= 1e-9 and orientation <= 1e-12 and joints <= 1e-12
     assert tension <= 1e-6  # of about 12 kN
     # Not a trivial agreement: the load travelled and the tension varied.
@@ -175,7 +174,7 @@ def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
             md.guid, '40', '0.05', *(str(refs[n]) for n in INPUTS), str(len(outputs)),
             *(str(refs[n]) for n in outputs), *(repr(v) for v in inputs)]
     env = dict(os.environ, LD_PRELOAD=str(libpython), PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
-    done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120, check=False)
     assert done.returncode == 0, done.stderr
     got = [float(line) for line in done.stdout.split()]
     sig = _signals(np.array([0.0, 2.0]), np.array([inputs[:4]] * 2), np.array([inputs[4:]] * 2))

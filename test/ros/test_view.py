@@ -13,8 +13,8 @@ import json
 import math
 import os
 import queue
-import signal
 import re
+import signal
 import socket
 import struct
 import subprocess
@@ -33,7 +33,7 @@ from crane_wind_sim.ros.view import schema_text
 from .support import ROOT, Process, ros_args
 
 pytest.importorskip('websockets')
-from websockets.asyncio.client import connect  # noqa: E402
+from websockets.asyncio.client import connect
 
 STARTUP_S = 60.0
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
