@@ -132,6 +132,7 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
             killed_a = time.time_ns()  # the clock of the DDS receive times
             rec_a.popen.send_signal(sig)
             h.until(lambda n=len(seen) + 100: len(seen) >= n, what='a second of poses after recorder A')
+            killed_node_ns = time.time_ns()  # the clock of the DDS receive times
             node.popen.send_signal(sig)
             code_node, err_node = node.wait(timeout=30.0)
             killed_node = time.monotonic()
@@ -174,7 +175,10 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
     assert STATE_KEY not in read_custom_data(bag_b)
     got_b = stamps(bag_b)
     assert contiguous(got_b), 'recorder B lost a pose in between'
-    assert {s for _, s in poses if s >= got_b[0]} <= set(got_b)
+    # What was on the wire when the node died can reach one reader and not the other (a killed
+    # writer resends nothing): B is held to every pose the bystander got SLACK_S before that.
+    in_flight = killed_node_ns - round(SLACK_S * 1e9)
+    assert {s for t, s in poses if s >= got_b[0] and t <= in_flight} <= set(got_b)
 
 
 def stamp_ns_of(data: bytes) -> int:
