@@ -38,7 +38,6 @@ SIBLINGS = {'bag', 'ros', 'sweep'}
 """Subpackages of one layer that do not import each other."""
 KNOWN: dict[tuple[str, str], str] = {
     ('bag.shipped', 'cli'): 'being removed: the shipped-bag builder will call the offline run, not cli.simulate',
-    ('bag.overlay', 'bag.validate'): 'being removed: the rewrite of validate() ends the overlay-validate cycle',
 }
 """Imports against the rules that are being removed (by work in progress), with why they are allowed now."""
 
