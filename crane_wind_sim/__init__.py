@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-__version__ = '0.1.0'
+from .package import ENV_ID, __version__
 
-ENV_ID = 'crane_wind_sim/CraneWind-v0'
-"""The Gymnasium environment registered on import when gymnasium is installed (envs/)."""
+__all__ = ['ENV_ID', '__version__']
 
 
 def _register_env() -> None:

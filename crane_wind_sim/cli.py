@@ -11,13 +11,14 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import __version__, config
+from . import config
 from .bag import BagWriter, read_messages
 from .core import Simulation, Snapshot
 from .core.checks import NumberError, number
 from .errors import CliError, CraneSimError, one_line
 from .interface import INPUTS, OUTPUTS, input_key, input_topics, output_messages, resolve
 from .offline import InputMessage, run
+from .package import __version__
 from .scenarios import DEFAULT_SCENARIO, SCENARIOS
 
 PROG = 'crane-wind-sim'
@@ -288,7 +289,7 @@ def plot(args: argparse.Namespace) -> list[Path]:
 
 def _demo_parser(sub: Any) -> None:
     from .demo import WIND_OFFSET_S
-    from .ros.view import DEFAULT_PORT
+    from .view import DEFAULT_PORT
 
     p = sub.add_parser(
         'demo', help="the main job: the paper's working cycle on the live node under real gusts (out/)",
@@ -652,7 +653,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def _view_parser(sub: Any) -> None:
-    from .ros.view import DEFAULT_PORT
+    from .view import DEFAULT_PORT
 
     p = sub.add_parser(
         'view', help='serve the live node to Foxglove over WebSocket (no ROS install or bridge needed)',
@@ -679,8 +680,8 @@ def view(args: argparse.Namespace) -> None:
         msg = 'give topics or --all, not both'
         raise CliError(msg)
     with _ros_errors():
-        from .ros.view import ViewError, ViewOptions
-        from .ros.view import view as serve
+        from .view import ViewError, ViewOptions
+        from .view import view as serve
 
         try:
             serve(ViewOptions(

@@ -16,7 +16,7 @@
     └── ViewError             the live view cannot serve (a bad option, a taken port)
 
 The classes are also importable where they are raised (crane_wind_sim.core, .bag, .sweep,
-.ros.launch, .cli, .animate, .fmu.build, .ros.view). one_line() is the one way of putting an exception's
+.ros.launch, .cli, .animate, .fmu.build, .view). one_line() is the one way of putting an exception's
 message on one line.
 This module imports nothing of the package, so every layer (the core included) can use it.
 """

@@ -1,11 +1,14 @@
 """The package's imports point one way: down its layers, with no cycles (read from the source with ast).
 
-    4  top        cli, demo, testing (the test kit), __main__
+    4  top        cli, demo, view (the live view: ros and bag pieces together), testing (the test kit), __main__
     3  services   bag/, ros/, sweep/ (none of the three imports another), plot
     2  models     config (parameters), interface, cdr, markers, typestore (messages), offline (the
                   offline loop), scenarios, wind_data, wind_spec
     1  physics    core/ (imports only itself), control/ (the controllers: only itself and the core)
-    0  base       errors (the error root), resources, the package's __init__ (its version)
+    0  base       errors (the error root), resources, package (the version and the environment's id)
+
+The package's own ``__init__`` is the front door above them all: it registers the Gymnasium
+environment and hands out ``linearize`` on first use; nothing in the package imports it.
 
 A module imports its own layer or lower ones. Every import counts, those inside functions too;
 only the body of ``if __name__ == '__main__':`` is left out (running a module as a script is not
@@ -21,12 +24,12 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'crane_wind_sim'
 NAME = PACKAGE.name
 
 LAYERS: dict[str, int] = {
-    '': 0, 'errors': 0, 'resources': 0,
+    '': 5, 'errors': 0, 'resources': 0, 'package': 0,
     'core': 1, 'control': 1,
     'config': 2, 'interface': 2, 'cdr': 2, 'markers': 2, 'typestore': 2, 'offline': 2, 'scenarios': 2,
-    'wind_data': 2, 'wind_spec': 2,
-    'bag': 3, 'ros': 3, 'sweep': 3, 'plot': 3,
-    'cli': 4, 'demo': 4, 'testing': 4, '__main__': 4,
+    'wind_data': 2, 'wind_spec': 2, 'frames': 2, 'linear': 2,
+    'bag': 3, 'ros': 3, 'sweep': 3, 'plot': 3, 'animate': 3, 'envs': 3, 'fmu': 3,
+    'cli': 4, 'demo': 4, 'view': 4, 'testing': 4, '__main__': 4,
 }
 """Layer of each top-level module or subpackage of crane_wind_sim ('' is the package itself)."""
 ONLY: dict[str, set[str]] = {

@@ -60,10 +60,11 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
 from rosgraph_msgs.msg import Clock
 
-from .. import __version__, config
+from .. import config
 from ..core.checks import NumberError, number
 from ..errors import one_line
 from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
+from ..package import __version__
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals

@@ -25,7 +25,7 @@ import time
 from collections.abc import Iterable
 from typing import Any, Protocol
 
-from .. import __version__
+from ..package import __version__
 from .errors import SweepError
 from .runs import RunDef
 from .simulate import RunResult, execute_run, warm_up

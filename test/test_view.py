@@ -28,9 +28,9 @@ import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from crane_wind_sim import frames
-from crane_wind_sim.ros.view import schema_text
+from crane_wind_sim.view import schema_text
 
-from .support import ROOT, Process, ros_args
+from .ros.support import ROOT, Process, ros_args
 
 pytest.importorskip('websockets')
 from websockets.asyncio.client import connect
