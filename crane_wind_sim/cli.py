@@ -76,9 +76,11 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument('--animate', type=Path, default=None, metavar='FILE',
                       help='also animate the crane, rope, load and wind to FILE.gif (matplotlib and Pillow) '
                       'or FILE.mp4 (needs ffmpeg)')
-    plot.add_argument('--speed', type=float, default=1.0, metavar='X',
+    plot.add_argument('--speed', type=_number('--speed', low=0.0, high=1.0e4, low_open=True, smallest=1e-3),
+                      default=1.0, metavar='X',
                       help='sim seconds per second of animation (default 1: real time)')
-    plot.add_argument('--fps', type=float, default=10.0, help='frames per second of animation (default 10)')
+    plot.add_argument('--fps', type=_number('--fps', low=0.0, high=1.0e4, low_open=True, smallest=1e-3), default=10.0,
+                      help='frames per second of animation (default 10)')
 
     _demo_parser(sub)
     _record_parser(sub)
@@ -315,7 +317,8 @@ def _demo_parser(sub: Any) -> None:
     p.add_argument('--domain-id', type=_number('--domain-id', low=0, high=232, integer=True), default=None,
                    metavar='ID',
                    help='ROS domain (default: ROS_DOMAIN_ID if set, else a free one, printed)')
-    p.add_argument('--view', nargs='?', type=int, const=DEFAULT_PORT, default=None, metavar='PORT',
+    p.add_argument('--view', nargs='?', type=_number('--view', low=1, high=65535, integer=True), const=DEFAULT_PORT,
+                   default=None, metavar='PORT',
                    help=f'also serve the run to Foxglove on ws://localhost:PORT (crane-wind-sim view; '
                    f'default {DEFAULT_PORT})')
 
@@ -528,11 +531,14 @@ def _validate_parser(sub: Any) -> None:
                    default=DEFAULT_TOLERANCE_PCT, metavar='PCT',
                    help="pass limit: each maximum error in percent of its quantity's scale "
                    f'(default: {DEFAULT_TOLERANCE_PCT:g})')
-    p.add_argument('--tolerance-position', type=float, default=None, metavar='M',
+    p.add_argument('--tolerance-position', type=_number('--tolerance-position', low=0.0, high=1.0e9, unit=' m'),
+                   default=None, metavar='M',
                    help='pass limit of the position error in metres, instead of the percentage')
-    p.add_argument('--tolerance-angle', type=float, default=None, metavar='DEG',
+    p.add_argument('--tolerance-angle', type=_number('--tolerance-angle', low=0.0, high=1.0e9, unit=' deg'),
+                   default=None, metavar='DEG',
                    help='pass limit of the orientation error in degrees, instead of the percentage')
-    p.add_argument('--tolerance-tension', type=float, default=None, metavar='N',
+    p.add_argument('--tolerance-tension', type=_number('--tolerance-tension', low=0.0, high=1.0e9, unit=' N'),
+                   default=None, metavar='N',
                    help='pass limit of the rope force error in newtons, instead of the percentage')
     p.add_argument('--exact', action='store_true',
                    help='pass only if the bag replays exactly and reproduces the run (position 1e-9 m, '
@@ -666,12 +672,14 @@ def _view_parser(sub: Any) -> None:
     p.add_argument('topics', nargs='*', metavar='TOPIC', help='absolute topic names (default: as above)')
     p.add_argument('-a', '--all', action='store_true', dest='all_topics',
                    help='serve every published topic (but /rosout and /parameter_events)')
-    p.add_argument('--port', type=int, default=DEFAULT_PORT,
+    p.add_argument('--port', type=_number('--port', low=0, high=65535, integer=True), default=DEFAULT_PORT,
                    help=f'TCP port on 127.0.0.1 (default: {DEFAULT_PORT}; 0 takes a free one, printed)')
     p.add_argument('--namespace', default='/', help="the simulator node's namespace (default: /)")
     p.add_argument('--node', default=config.NODE_NAME,
                    help=f"the simulator node's name, for its ~/ topics (default: {config.NODE_NAME})")
-    p.add_argument('--duration', type=float, default=None, metavar='S', help='stop after S seconds (wall time)')
+    p.add_argument('--duration',
+                   type=_number('--duration', low=0.0, high=1.0e7, low_open=True, smallest=1e-3, unit=' s'),
+                   default=None, metavar='S', help='stop after S seconds (wall time)')
 
 
 def view(args: argparse.Namespace) -> None:

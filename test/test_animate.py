@@ -146,14 +146,18 @@ def test_mp4_where_ffmpeg_is(short_bag: Path, tmp_path: Path) -> None:
 @pytest.mark.parametrize(('args', 'text'), [
     (['--animate', 'run.avi'], "an animation must end in .gif or .mp4, got '.avi'"),
     (['--animate', 'run'], "an animation must end in .gif or .mp4, got 'no suffix'"),
-    (['--animate', 'run.gif', '--speed', '0'], '--speed must be a positive number'),
+    (['--animate', 'run.gif', '--speed', '0'], '--speed must be in (0, 1e4], got 0.0'),
     (['--animate', 'run.gif', '--fps', '100'], '--fps must be in (0, 50]'),
 ])
 def test_bad_animation_options_exit_2(short_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                       args: list[str], text: str) -> None:
     """A bad file suffix, speed or frame rate: one line naming it, exit 2."""
     args = [a if not a.startswith('run') else str(tmp_path / a) for a in args]
-    assert main(['plot', str(short_bag), '--out', str(tmp_path / 'plots'), *args]) == 2
+    try:
+        code = main(['plot', str(short_bag), '--out', str(tmp_path / 'plots'), *args])
+    except SystemExit as exc:  # an option refused by its check while the arguments are parsed
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err
     assert text in err and len(err.strip().splitlines()) == 1
 

@@ -209,8 +209,8 @@ def test_view_refuses_a_taken_port_with_one_line() -> None:
 
 
 @pytest.mark.parametrize(('args', 'match'), [
-    (['--port', '70000'], '--port must be in 0..65535, got 70000'),
-    (['--duration', '0'], '--duration must be positive'),
+    (['--port', '70000'], '--port must be in [0, 65535], got 70000'),
+    (['--duration', '0'], '--duration must be in (0, 1e7] s, got 0.0'),
     (['not/absolute topic'], "invalid topic 'not/absolute topic'"),
     (['--all', '/tf'], 'give topics or --all, not both'),
 ])
@@ -265,4 +265,4 @@ def test_demo_view_refuses_a_bad_port() -> None:
         capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=60, check=False,
     )
     assert result.returncode == 2
-    assert result.stderr.strip().splitlines() == ['crane-wind-sim: error: --view port must be in 1..65535, got 0']
+    assert result.stderr.strip().splitlines() == ['crane-wind-sim: error: --view must be in [1, 65535], got 0 (see crane-wind-sim demo --help)']
