@@ -6,6 +6,7 @@ Time is kept in integer nanoseconds of sim time, so that tick n is at exactly n 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -182,6 +183,207 @@ def compiled_tick(
     return y, x, v, a, h, pieces, accepted, rejected, evals, 0, dt, 0.0, 0.0
 
 
+DIVERGED = -1
+"""run_ticks status: the state went non-finite or passed the energy bound (check_state says which)."""
+
+
+@jit
+def _state_ok(y: np.ndarray, mass: float, jx: float, jy: float, jz: float, bound: float) -> bool:
+    """Return whether divergence.check_state would accept y (the same arithmetic, without the message)."""
+    for i in range(y.size):
+        if not math.isfinite(y[i]):
+            return False
+    energy = 0.5 * (
+        mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+        + jx * y[10] * y[10] + jy * y[11] * y[11] + jz * y[12] * y[12]
+    )
+    return not energy > bound
+
+
+@jit
+def run_ticks(
+    y: np.ndarray, q: np.ndarray, qd: np.ndarray, h: float, modes: np.ndarray, values: np.ndarray,
+    winds: np.ndarray, limits: np.ndarray, args: np.ndarray, dt: float, rtol: float, atol: float,
+    max_steps: int, mass: float, jx: float, jy: float, jz: float, bound: float,
+    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray,
+) -> tuple:
+    """Advance winds.shape[0] ticks in one compiled call: compiled_tick and the divergence guard per tick.
+
+    Tick k holds modes[k], values[k] (as compiled_tick takes them) and the wind winds[k] in force;
+    its end state goes into ys[k], qs[k], qds[k], accs[k]. Stops at the first failing tick.
+
+    Returns:
+        (ticks done, status, t, h, error ratio, next step, the failing state, pieces, accepted,
+        rejected and evaluations of the last tick, evaluations in all): status 0, a stepper
+        status (t, h, error ratio say where) or DIVERGED.
+    """
+    n = winds.shape[0]
+    total = 0
+    pieces = accepted = rejected = evals = 0
+    for k in range(n):
+        for i in range(3):
+            args[A_WIND + i] = winds[k, i]
+        y_new, x, v, a, h_new, pieces, accepted, rejected, evals, status, t_at, h_at, err = compiled_tick(
+            y, q, qd, modes[k], values[k], limits, args, dt, h, rtol, atol, max_steps)
+        total += evals
+        if status != 0:
+            return k, status, t_at, h_at, err, h, y_new, pieces, accepted, rejected, evals, total
+        if not _state_ok(y_new, mass, jx, jy, jz, bound):
+            return k, DIVERGED, 0.0, 0.0, 0.0, h, y_new, pieces, accepted, rejected, evals, total
+        ys[k] = y_new
+        qs[k] = x
+        qds[k] = v
+        accs[k] = a
+        y, q, qd, h = y_new, x, v, h_new
+    return n, 0, 0.0, 0.0, 0.0, h, y, pieces, accepted, rejected, evals, total
+
+
+# Layout of a snapshot row (snapshot_rows): Snapshot's fields as floats, and the odometry's twist.
+S_POSITION, S_ORIENTATION, S_VELOCITY, S_ANGULAR, S_BRYANT = 0, 3, 7, 10, 13
+S_TENSION, S_ROPE_FORCE, S_HOOK, S_TIP, S_WIND, S_WIND_FORCE, S_AREA = 16, 17, 20, 23, 26, 29, 32
+S_JOINT_POSITIONS, S_JOINT_VELOCITIES, S_CONSTRAINT, S_SLACK, S_BODY_VELOCITY = 33, 37, 41, 42, 43
+SNAPSHOT_SIZE = 46
+
+
+@jit
+def _bryant(r: tuple) -> tuple:
+    """rotation.matrix_to_bryant, compiled (the same operations)."""
+    s = max(-1.0, min(1.0, r[0][2]))
+    theta = math.asin(s)
+    if abs(s) < 1.0 - 1e-12:
+        psi = math.atan2(-r[1][2], r[2][2])
+        phi = math.atan2(-r[0][1], r[0][0])
+    else:
+        psi = math.atan2(r[2][1], r[1][1])
+        phi = 0.0
+    return psi, theta, phi
+
+
+@jit
+def snapshot_rows(
+    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray, winds: np.ndarray,
+    consts: np.ndarray, pivot_radius: float, pivot_height: float, tip_anemometer: bool, rigid: bool,
+    out: np.ndarray,
+) -> None:
+    """Fill out[k] (layout S_*) with what Simulation.snapshot() shows after tick k (the same operations)."""
+    for k in range(ys.shape[0]):
+        y = ys[k]
+        q = np.empty(4)
+        qd = np.empty(4)
+        acc = np.empty(4)
+        for j in range(4):
+            # Simulation._ends at tau = 0, written out as it is there.
+            q[j] = qs[k, j] + qds[k, j] * 0.0 + 0.5 * accs[k, j] * 0.0 * 0.0
+            qd[j] = qds[k, j] + accs[k, j] * 0.0
+            acc[j] = accs[k, j]
+        tip, tip_v, tip_a = boom_tip(q, qd, acc, pivot_radius, pivot_height)
+        ends = np.empty(ENDS_SIZE)
+        for i in range(3):
+            ends[i] = tip[i]
+            ends[3 + i] = tip_v[i]
+            ends[6 + i] = tip_a[i]
+        ends[9] = q[3]
+        ends[10] = qd[3]
+        ends[11] = acc[3]
+        wind = np.empty(3)
+        if tip_anemometer:
+            scale = tip_reading_scale(tip[2], consts)
+            for i in range(3):
+                wind[i] = scale * winds[k, i]
+        else:
+            for i in range(3):
+                wind[i] = winds[k, i]
+        _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
+        row = out[k]
+        for i in range(3):
+            row[S_POSITION + i] = y[i]
+            row[S_VELOCITY + i] = y[3 + i]
+            row[S_ANGULAR + i] = y[10 + i]
+            row[S_ROPE_FORCE + i] = -tension * u[i]
+            row[S_HOOK + i] = tip[i] + dist * u[i]
+            row[S_TIP + i] = tip[i]
+            row[S_WIND + i] = air[i]
+            row[S_WIND_FORCE + i] = force[i]
+        for i in range(4):
+            row[S_ORIENTATION + i] = y[6 + i]
+            row[S_JOINT_POSITIONS + i] = qs[k, i]
+            row[S_JOINT_VELOCITIES + i] = qds[k, i]
+        r = quat_to_matrix((y[6], y[7], y[8], y[9]))
+        psi, theta, phi = _bryant(r)
+        row[S_BRYANT] = psi
+        row[S_BRYANT + 1] = theta
+        row[S_BRYANT + 2] = phi
+        row[S_TENSION] = tension
+        row[S_AREA] = area
+        row[S_CONSTRAINT] = dist - ends[9]
+        slack = tension < 0.0 if rigid else dist <= ends[9]
+        row[S_SLACK] = 1.0 if slack else 0.0
+        v0, v1, v2 = y[3], y[4], y[5]
+        # interface.body_velocity: R^T v.
+        row[S_BODY_VELOCITY] = r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2
+        row[S_BODY_VELOCITY + 1] = r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2
+        row[S_BODY_VELOCITY + 2] = r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2
+
+
+def snapshot_of_row(time_ns: int, row: np.ndarray) -> Snapshot:
+    """Return the Snapshot of a snapshot row (snapshot_rows) at time_ns."""
+    v = row.tolist()
+    return Snapshot(
+        time_ns=time_ns,
+        position=(v[0], v[1], v[2]),
+        orientation=(v[3], v[4], v[5], v[6]),
+        velocity=(v[7], v[8], v[9]),
+        angular_velocity=(v[10], v[11], v[12]),
+        bryant_angles=(v[13], v[14], v[15]),
+        tension=v[16],
+        rope_force=(v[17], v[18], v[19]),
+        hook=(v[20], v[21], v[22]),
+        boom_tip=(v[23], v[24], v[25]),
+        wind=(v[26], v[27], v[28]),
+        wind_force=(v[29], v[30], v[31]),
+        effective_area=v[32],
+        joint_positions=(v[33], v[34], v[35], v[36]),
+        joint_velocities=(v[37], v[38], v[39], v[40]),
+        constraint_error=v[41],
+        slack=v[42] != 0.0,
+    )
+
+
+class TickBatch(NamedTuple):
+    """What Simulation.advance_ticks did: the state after each tick and what was in force over it."""
+
+    start_ns: int
+    """Sim time before the first tick, ns; tick k ends at start_ns + (k + 1) * dt_ns."""
+    dt_ns: int
+    states: np.ndarray
+    """(n, 13): the load's state after each tick."""
+    joint_positions: np.ndarray
+    """(n, 4) after each tick."""
+    joint_velocities: np.ndarray
+    """(n, 4) after each tick."""
+    joint_accelerations: np.ndarray
+    """(n, 4): the last piece's accelerations of each tick."""
+    winds: np.ndarray
+    """(n, 3): the wind in force over each tick (at the anemometer, before a profile)."""
+    evaluations: int
+    """Right-hand-side evaluations in all."""
+
+    def times_ns(self) -> np.ndarray:
+        """Return the sim time after each tick, ns (int64)."""
+        return self.start_ns + self.dt_ns * np.arange(1, self.states.shape[0] + 1, dtype=np.int64)
+
+
+class HeldInputs(NamedTuple):
+    """The inputs in force over each of n ticks, as compiled_tick takes them."""
+
+    modes: np.ndarray
+    """(n, 4) int64: HOLD, VELOCITY or POSITION per joint (a stale velocity command is HOLD)."""
+    values: np.ndarray
+    """(n, 4): commanded velocity or target per joint, clamped to the limits."""
+    winds: np.ndarray
+    """(n, 3): the wind in force at the anemometer, world frame, m/s (after the stale policy)."""
+
+
 class Snapshot(NamedTuple):
     """Everything the simulation shows at one instant (SI units, world frame unless stated)."""
 
@@ -337,6 +539,7 @@ class Simulation:
         self._commands = [_Command() for _ in JOINT_NAMES]
         self._wind: Vec3 = (0.0, 0.0, 0.0)
         self._wind_time_ns: int | None = None
+        self._inputs_set = 0
         self._h: float | None = None
         self._stats = TickStats(0, 0, 0, 0)
         self._now: tuple[tuple[float, ...], Vec3] | None = None
@@ -376,6 +579,7 @@ class Simulation:
             raise InputError(msg)
         self._wind = vel
         self._wind_time_ns = self._time_ns
+        self._inputs_set += 1
 
     def set_wind_speed(self, speed: float) -> None:
         """Hold a wind speed, m/s, blowing towards the parameter wind.direction.
@@ -403,6 +607,7 @@ class Simulation:
         vmax = self._params.crane.limits[j].max_velocity
         clamped = min(vmax, max(-vmax, velocity))
         self._commands[j] = _Command('velocity', clamped, self._time_ns)
+        self._inputs_set += 1
         return clamped
 
     def command_position(self, joint: int | str, position: float) -> float:
@@ -417,6 +622,7 @@ class Simulation:
         lim = self._params.crane.limits[j]
         clamped = min(lim.max, max(lim.min, position))
         self._commands[j] = _Command('position', clamped, self._time_ns)
+        self._inputs_set += 1
         return clamped
 
     def input_status(self) -> InputStatus:
@@ -508,12 +714,8 @@ class Simulation:
         dt_ns = p.integrator.dt_ns
         status = self.input_status()
         wind = self._wind_in_force(status)
-        args = np.empty(N_ARGS)
-        args[:N_CONSTS] = self._model.consts
-        args[A_CRANE] = p.crane.pivot_radius
-        args[A_CRANE + 1] = p.crane.pivot_height
+        args = self._args()
         args[A_WIND:A_WIND + 3] = wind
-        args[A_TIP] = float(self._tip_anemometer)
         if self._integrate is integrate:
             y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
         else:
@@ -526,6 +728,142 @@ class Simulation:
         self._time_ns += dt_ns
         self._stats = TickStats(pieces, accepted, rejected, evaluations)
         self._now = (acc, wind)
+
+    def _args(self) -> np.ndarray:
+        """Return a piece's argument array with the constants, the crane and the tip flag filled in."""
+        p = self._params
+        args = np.empty(N_ARGS)
+        args[:N_CONSTS] = self._model.consts
+        args[A_CRANE] = p.crane.pivot_radius
+        args[A_CRANE + 1] = p.crane.pivot_height
+        args[A_TIP] = float(self._tip_anemometer)
+        return args
+
+    def _next_stale_ns(self, status: InputStatus) -> int | None:
+        """Return a time before which no held input goes stale (None: none will before a new input)."""
+        inputs = self._params.inputs
+        margin = 1_000  # ns, far above the rounding of age * 1e-9 > timeout
+        times = []
+        if inputs.wind_timeout > 0.0 and self._wind_time_ns is not None and not status.wind_stale:
+            times.append(self._wind_time_ns + math.floor(inputs.wind_timeout * 1e9) - margin)
+        if inputs.command_timeout > 0.0:
+            for cmd, stale in zip(self._commands, status.command_stale, strict=True):
+                if cmd.mode == 'velocity' and not stale:
+                    times.append(cmd.time_ns + math.floor(inputs.command_timeout * 1e9) - margin)
+        return min(times) if times else None
+
+    def plan_ticks(self, n: int, before_tick: Callable[[int], object] | None = None) -> HeldInputs:
+        """Return the inputs in force over the next n ticks, applying tick k's inputs first.
+
+        The input side of advance() for n ticks, without integrating: before_tick(k) is called
+        with the sim time at tick k's start (time_ns reads it), to apply what arrives by then
+        (set_wind, command_velocity, ...); then the held inputs, their ages and staleness give
+        tick k's row. Afterwards the time is back where it was, the inputs are held as after
+        the last call: advance_ticks(plan) then runs the ticks.
+        """
+        dt_ns = self._params.integrator.dt_ns
+        start = self._time_ns
+        modes = np.empty((n, len(JOINT_NAMES)), dtype=np.int64)
+        values = np.empty((n, len(JOINT_NAMES)))
+        winds = np.empty((n, 3))
+        seen = -1
+        recheck: int | None = None
+        first = 0
+        row: tuple[np.ndarray, np.ndarray, Vec3] | None = None
+        try:
+            for k in range(n):
+                t = start + k * dt_ns
+                self._time_ns = t
+                if before_tick is not None:
+                    before_tick(k)
+                if row is None or seen != self._inputs_set or (recheck is not None and t >= recheck):
+                    if row is not None:
+                        modes[first:k], values[first:k], winds[first:k] = row
+                    status = self.input_status()
+                    row = (*self._command_arrays(status), self._wind_in_force(status))
+                    seen = self._inputs_set
+                    recheck = self._next_stale_ns(status)
+                    first = k
+            if row is not None:
+                modes[first:n], values[first:n], winds[first:n] = row
+        finally:
+            self._time_ns = start
+        return HeldInputs(modes, values, winds)
+
+    def advance_ticks(self, held: HeldInputs) -> TickBatch:
+        """Advance len(held.winds) ticks in one compiled call, tick k with held's row k in force.
+
+        The same numbers as advance() tick by tick with the same inputs, to the last bit
+        (test/core/test_batch.py); the held inputs themselves are not changed (plan_ticks
+        applies them). Needs the compiled core (numba) and the default integrator.
+
+        Raises:
+            IntegrationError: The integrator failed, or a DivergenceError; the simulation then
+                stands at the start of the failing tick, with the ticks before it done.
+        """
+        if self._integrate is not integrate:
+            msg = 'advance_ticks needs the default integrator (stepper.integrate)'
+            raise ValueError(msg)
+        p = self._params
+        integ = p.integrator
+        dt_ns = integ.dt_ns
+        n = held.winds.shape[0]
+        modes = np.ascontiguousarray(held.modes, dtype=np.int64)
+        values = np.ascontiguousarray(held.values, dtype=np.float64)
+        winds = np.ascontiguousarray(held.winds, dtype=np.float64)
+        ys = np.empty((n, STATE_SIZE))
+        qs = np.empty((n, 4))
+        qds = np.empty((n, 4))
+        accs = np.empty((n, 4))
+        jx, jy, jz = self._model.inertia
+        start = self._time_ns
+        done, code, t_at, h_at, err, h, y_last, pieces, accepted, rejected, evals, total = run_ticks(
+            self._y, np.array(self._q), np.array(self._qd), 0.0 if self._h is None else self._h,
+            modes, values, winds, self._limits, self._args(), dt_ns * 1e-9, integ.rtol, integ.atol,
+            integ.max_steps_per_tick, p.load.mass, jx, jy, jz, self._energy_bound, ys, qs, qds, accs,
+        )
+        if done:
+            self._y = ys[done - 1].copy()
+            self._q, self._qd = qs[done - 1].tolist(), qds[done - 1].tolist()
+            self._h = h
+            self._time_ns = start + done * dt_ns
+            self._stats = TickStats(pieces, accepted, rejected, evals)
+            self._now = (tuple(accs[done - 1].tolist()), tuple(winds[done - 1].tolist()))
+        if done < n:
+            if code == DIVERGED:
+                check_state(y_last, p.load.mass, self._model.inertia, self._energy_bound,
+                            (self._time_ns + dt_ns) * 1e-9)
+                msg = f'diverged at t = {(self._time_ns + dt_ns) * 1e-9:.9g} s'
+                raise IntegrationError(msg)
+            check(code, self._time_ns * 1e-9 + t_at, h_at, err, integ.max_steps_per_tick)
+            msg = f'integrator status {code} at t = {self._time_ns * 1e-9:.9g} s'
+            raise IntegrationError(msg)
+        return TickBatch(start, dt_ns, ys, qs, qds, accs, winds, total)
+
+    def advance_many(self, n: int, before_tick: Callable[[int], object] | None = None) -> TickBatch:
+        """Advance n ticks in one compiled call: plan_ticks(n, before_tick), then advance_ticks.
+
+        What n calls of advance() give, each after before_tick(k) at its start (to the last bit),
+        at a fraction of their cost when the inputs are known ahead (offline, sweeps).
+
+        Raises:
+            IntegrationError: As advance_ticks; the inputs are then held as after the last
+                before_tick call.
+        """
+        return self.advance_ticks(self.plan_ticks(n, before_tick))
+
+    def snapshots(self, batch: TickBatch, ticks: np.ndarray | slice | None = None) -> np.ndarray:
+        """Return snapshot rows (layout S_*) of a batch's ticks (all by default): what snapshot() shows after each."""
+        sel = slice(None) if ticks is None else ticks
+        ys = np.ascontiguousarray(batch.states[sel])
+        out = np.empty((ys.shape[0], SNAPSHOT_SIZE))
+        crane = self._params.crane
+        snapshot_rows(
+            ys, np.ascontiguousarray(batch.joint_positions[sel]), np.ascontiguousarray(batch.joint_velocities[sel]),
+            np.ascontiguousarray(batch.joint_accelerations[sel]), np.ascontiguousarray(batch.winds[sel]),
+            self._model.consts, crane.pivot_radius, crane.pivot_height, self._tip_anemometer, self._model.rigid, out,
+        )
+        return out
 
     def _command_arrays(self, status: InputStatus) -> tuple[np.ndarray, np.ndarray]:
         modes = np.empty(len(JOINT_NAMES), dtype=np.int64)

@@ -1,0 +1,103 @@
+"""Simulation.advance_many / advance_ticks against advance() tick by tick: the same numbers, to the last bit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from crane_wind_sim import config
+from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
+from crane_wind_sim.core.simulation import snapshot_of_row
+from crane_wind_sim.scenarios import SCENARIOS
+
+
+def _params(*overrides: str):
+    return config.to_sim_params(config.resolve([SCENARIOS['paper-crane-cycle'].param_path()], list(overrides)))
+
+
+def _inputs(k: int, sim: Simulation) -> None:
+    """Tick k's inputs: gusty wind every 5 ticks, commands that change and then stop (they go stale)."""
+    if k % 5 == 0:
+        sim.set_wind((8.0 + 6.0 * math.sin(0.05 * k), 2.0 * math.cos(0.11 * k), 0.3))
+    if k < 300 and k % 20 == 0:
+        sim.command_velocity('slew', 0.2 if k < 150 else -0.1)
+        sim.command_velocity('winch', 0.15 * math.sin(0.01 * k))
+    if k == 320:
+        sim.command_position('telescope', 9.0)
+    if k == 420:
+        sim.command_position('luff', 0.5)
+
+
+def _per_tick(params, n: int) -> tuple[Simulation, list[np.ndarray], list]:
+    sim = Simulation(params)
+    states, snaps = [], []
+    for k in range(n):
+        _inputs(k, sim)
+        sim.advance()
+        states.append(sim.state)
+        snaps.append(sim.snapshot())
+    return sim, states, snaps
+
+
+@pytest.mark.parametrize('overrides', [
+    (),
+    ('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25'),
+    ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
+    ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
+])
+def test_batch_equals_per_tick_to_the_bit(overrides: tuple[str, ...]) -> None:
+    """States, snapshots, the time and what follows are bit for bit those of advance() tick by tick."""
+    params = _params(*overrides)
+    n = 600
+    ref, states, snaps = _per_tick(params, n)
+    sim = Simulation(params)
+    batch = sim.advance_many(250, lambda k: _inputs(k, sim))
+    rest = sim.advance_many(n - 250, lambda k: _inputs(250 + k, sim))
+    got = np.vstack([batch.states, rest.states])
+    np.testing.assert_array_equal(got, np.array(states))
+    assert sim.time_ns == ref.time_ns
+    assert sim.snapshot() == ref.snapshot()
+    assert sim.last_tick == ref.last_tick
+    times = np.concatenate([batch.times_ns(), rest.times_ns()])
+    rows = np.vstack([sim.snapshots(batch), sim.snapshots(rest)])
+    assert [snapshot_of_row(int(t), r) for t, r in zip(times, rows)] == snaps
+    # The per-tick path goes on from where the batch stopped, as from its own.
+    for s in (sim, ref):
+        s.set_wind((3.0, 0.0, 0.0))
+        s.advance()
+    assert sim.snapshot() == ref.snapshot()
+
+
+def test_stale_inputs_fall_as_they_do_tick_by_tick() -> None:
+    """With timeouts, the batch sees commands fall to zero and the wind to calm at the same tick."""
+    params = _params('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25')
+    sim = Simulation(params)
+    held = sim.plan_ticks(600, lambda k: _inputs(k, sim))
+    wind_zero = np.flatnonzero(~held.winds.any(axis=1))
+    assert wind_zero.size == 0  # the wind comes every 0.05 s: never stale
+    slew_hold = np.flatnonzero(held.modes[:, 0] == 0)
+    # The last slew command at tick 280 (2.8 s) is stale after 0.25 s: from tick 306 on (age 0.26 s).
+    assert slew_hold[0] == 306 and slew_hold.size == 600 - 306
+
+
+def test_divergence_is_refused_with_the_message_and_state_of_the_per_tick_path() -> None:
+    """A spin beyond the energy bound: the same DivergenceError, the simulation left at the tick's start."""
+    params = _params('initial.angular_velocity:=[0.0, 0.0, 10000.0]')
+    sim = Simulation(params)
+    before = sim.state
+    with pytest.raises(DivergenceError, match=r'energy blow-up at t = 0\.01 s: .* spin 1e\+04 rad/s'):
+        sim.advance_many(10)
+    assert sim.time_ns == 0
+    np.testing.assert_array_equal(sim.state, before)
+
+
+def test_step_budget_is_the_per_tick_error() -> None:
+    """A step budget of 1 runs out in the first tick, with the same message as advance()."""
+    params = _params('integrator.max_steps_per_tick:=1')
+    with pytest.raises(IntegrationError) as ref:
+        Simulation(params).advance()
+    with pytest.raises(IntegrationError) as got:
+        Simulation(params).advance_many(5)
+    assert str(got.value) == str(ref.value)
