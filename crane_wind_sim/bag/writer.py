@@ -9,6 +9,7 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
+import numpy as np
 import yaml
 from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
@@ -22,13 +23,16 @@ from .qos import DEFAULT_QOS, parse_qos
 from .typestore import jazzy_typestore
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Mapping, Sequence
     from types import TracebackType
     from typing import Self
 
     from rosbags.interfaces import Connection
 
 Storage = Literal['mcap', 'sqlite3']
+Compression = Literal['zstd', 'lz4']
+COMPRESSIONS: tuple[Compression, ...] = ('zstd', 'lz4')
+"""MCAP chunk compressions the writer offers."""
 
 #: rosbag2 metadata version written (ROS 2 Jazzy's).
 METADATA_VERSION: Literal[9] = 9
@@ -103,6 +107,7 @@ class BagWriter:
         overwrite: bool = False,
         atomic: bool = True,
         compress: bool = False,
+        compression: Compression | None = None,
     ) -> None:
         """Initialize the writer; nothing is created before :meth:`open`.
 
@@ -115,17 +120,26 @@ class BagWriter:
             atomic: Write in a hidden partial directory and move it to ``path`` when closed;
                 ``False`` streams straight to ``path`` (see the class docstring).
             compress: Compress MCAP chunks with zstd (storage-internal, which ``ros2 bag``,
-                rosbags and the mcap reader read transparently); MCAP only.
+                rosbags and the mcap reader read transparently); MCAP only. The same as
+                ``compression='zstd'``.
+            compression: Compress MCAP chunks with ``'zstd'`` or ``'lz4'`` (LZ4 frames, as
+                the MCAP specification has them); MCAP only; ``None``: none unless compress.
 
         Raises:
-            BagError: Unknown storage, compression of sqlite3, non-string custom data, or
-                ``path`` exists and may not be replaced.
+            BagError: Unknown storage or compression, compression of sqlite3, non-string
+                custom data, or ``path`` exists and may not be replaced.
 
         """
         self.path = Path(path)
         if storage not in _PLUGINS:
             msg = f'{self.path}: unknown storage {storage!r}, expected one of {sorted(_PLUGINS)}'
             raise BagError(msg)
+        if compression is not None and compression not in COMPRESSIONS:
+            msg = f'{self.path}: unknown compression {compression!r}, expected one of {list(COMPRESSIONS)}'
+            raise BagError(msg)
+        if compress and compression is None:
+            compression = 'zstd'
+        compress = compression is not None
         if compress and storage != 'mcap':
             msg = f'{self.path}: compression needs mcap storage, not {storage!r}'
             raise BagError(msg)
@@ -137,6 +151,7 @@ class BagWriter:
         self.overwrite = overwrite
         self.atomic = atomic
         self.compress = compress
+        self.compression = compression
         self._check_target()
 
         self._partial: Path | None = None
@@ -208,6 +223,14 @@ class BagWriter:
             for key, value in self.custom_data.items():
                 writer.set_custom_data(key, value)
             writer.open()
+            if self.compression == 'lz4':
+                # rosbags writes zstd chunks only; its reader, like the mcap reader, reads lz4 ones.
+                import lz4.frame
+
+                storage = writer.storage
+                assert isinstance(storage, McapWriter)
+                storage.compression = 'lz4'
+                storage.compressor = lz4.frame.compress
             if not self.atomic:
                 self._lock_fd = os.open(self.path, os.O_RDONLY | os.O_DIRECTORY)
                 fcntl.flock(self._lock_fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -313,6 +336,91 @@ class BagWriter:
 
         """
         self._write(self._connection(topic), time_ns, bytes(data))
+
+    def write_rows(
+        self,
+        topics: Sequence[str],
+        times: np.ndarray,
+        payloads: Sequence[np.ndarray],
+        extras: Sequence[tuple[int, str, int, bytes]] = (),
+    ) -> None:
+        """Write rows of fixed-size CDR messages, with single messages between them, in one go.
+
+        The bag is the one that write_raw() called message by message in the same order gives,
+        byte for byte; MCAP writes the whole block with numpy (see mcap_bulk).
+
+        Args:
+            topics: Added topics; row i holds a message on each, in this order.
+            times: (n,) log time of each row, ns (int).
+            payloads: Per topic, (n, size) uint8 (or (n,) of that itemsize): row i's CDR bytes.
+            extras: (row, topic, time_ns, data), sorted by row: written before that row's
+                messages (row n: after the last row).
+
+        Raises:
+            BagError: Unknown topic or a log time out of order.
+
+        """
+        from . import mcap_bulk
+
+        times = np.asarray(times, dtype=np.int64)
+        n = times.shape[0]
+        connections = [self._connection(t) for t in topics]
+        extra_conn = [self._connection(t) for _, t, _, _ in extras]
+        k = len(topics)
+        sizes_row = np.array(
+            [p.dtype.itemsize if p.ndim == 1 else p.shape[1] for p in payloads], dtype=np.int64,
+        ) + mcap_bulk.RECORD_HEAD
+        channels = np.tile(np.array([c.id for c in connections], dtype=np.int64), n)
+        stamps = np.repeat(times, k)
+        sizes = np.tile(sizes_row, n)
+        if extras:
+            where = np.array([row for row, _, _, _ in extras], dtype=np.int64) * k
+            channels = np.insert(channels, where, [c.id for c in extra_conn])
+            stamps = np.insert(stamps, where, [t for _, _, t, _ in extras])
+            sizes = np.insert(sizes, where, [len(d) + mcap_bulk.RECORD_HEAD for _, _, _, d in extras])
+        self._check_times({c.id: c.topic for c in (*connections, *extra_conn)}, channels, stamps)
+        if isinstance(self._open_writer().storage, McapWriter):
+            rows = memoryview(mcap_bulk.row_records([c.id for c in connections], times, payloads))
+            width = int(sizes_row.sum())
+            pieces: list[bytes | memoryview] = []
+            done = 0
+            for (row, _, t, data), c in zip(extras, extra_conn, strict=True):
+                pieces.append(rows[done * width:row * width])
+                pieces.append(mcap_bulk.single_record(c.id, t, bytes(data)))
+                done = row
+            pieces.append(rows[done * width:])
+            block = mcap_bulk.Block(channels, stamps, sizes, b''.join(pieces))
+            try:
+                mcap_bulk.write_block(self._open_writer(), block)
+            except OSError as err:
+                msg = f'{self.path}: cannot write: {err}'
+                raise BagError(msg) from None
+        else:
+            it = iter(zip(extras, extra_conn, strict=True))
+            nxt = next(it, None)
+            for i in range(n + 1):
+                while nxt is not None and nxt[0][0] == i:
+                    (_, _, t, data), c = nxt
+                    self._write(c, t, bytes(data))
+                    nxt = next(it, None)
+                if i < n:
+                    for c, p in zip(connections, payloads, strict=True):
+                        self._write(c, int(times[i]), p[i].tobytes())
+            return
+        for cid, topic in {c.id: c.topic for c in (*connections, *extra_conn)}.items():
+            self._last_time_ns[topic] = int(stamps[channels == cid].max())
+
+    def _check_times(self, topics: Mapping[int, str], channels: np.ndarray, stamps: np.ndarray) -> None:
+        """Refuse log times out of [0, 2**63) or earlier than a previous one on their topic."""
+        if stamps.size and (stamps.min() < 0):
+            msg = f'{self.path}: time_ns {int(stamps.min())} is not an int in [0, 2**63)'
+            raise BagError(msg)
+        for cid, topic in topics.items():
+            t = stamps[channels == cid]
+            last = self._last_time_ns.get(topic, 0)
+            if t.size and (t[0] < last or np.any(np.diff(t) < 0)):
+                msg = f'{self.path}: topic {topic!r}: log times out of order (or before the previous {last})'
+                raise BagError(msg)
 
     def _connection(self, topic: str) -> Connection:
         """Return the connection of an added topic."""
