@@ -75,11 +75,11 @@ def test_write_rows_is_write_raw_byte_for_byte(tmp_path: Path, compression: str 
     assert meta[0] == meta[1]
     with (tmp_path / 'fast' / 'bag' / 'bag.mcap').open('rb') as f:
         summary = make_reader(f).get_summary()
+        f.seek(0)
+        read_by_mcap = sum(1 for _ in make_reader(f).iter_messages())
     assert summary is not None
     assert {c.compression for c in summary.chunk_indexes} == {compression or ''}
     assert len(summary.chunk_indexes) > 5
-        f.seek(0)
-        read_by_mcap = sum(1 for _ in make_reader(f).iter_messages())
     got = list(read_raw(tmp_path / 'fast' / 'bag'))  # rosbags' reader
     assert len(got) == read_by_mcap == 1 + sum(len(t) * 2 + len(e) for t, _, e in blocks)
 
