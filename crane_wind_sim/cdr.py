@@ -15,9 +15,27 @@ terminating NUL), the bytes and the NUL; sequences as a uint32 count and their e
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
+from typing import Any
+
+import numpy as np
 
 from .core import JOINT_NAMES, Snapshot
+from .core.simulation import (
+    S_ANGULAR,
+    S_AREA,
+    S_BODY_VELOCITY,
+    S_BRYANT,
+    S_JOINT_POSITIONS,
+    S_JOINT_VELOCITIES,
+    S_ORIENTATION,
+    S_POSITION,
+    S_ROPE_FORCE,
+    S_TENSION,
+    S_TIP,
+    S_WIND,
+    S_WIND_FORCE,
+)
 from .interface import body_velocity
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -97,6 +115,47 @@ class _Layout:
 
         return encode
 
+    def dtype(self) -> np.dtype:
+        """Return the message as a numpy structured dtype: constant runs (void) and runs of doubles."""
+        consts = [*self.consts, bytes(self._const)]
+        fields: list[tuple[str, Any]] = [('encapsulation', 'V4')]
+        if self.stamped:
+            fields += [('sec', '<i4'), ('nanosec', '<u4')]
+        for i, run in enumerate(self.runs):
+            if consts[i]:
+                fields.append((f'c{i}', f'V{len(consts[i])}'))
+            fields.append((f'r{i}', '<f8', (run.size // 8,)))
+        if consts[-1]:
+            fields.append(('tail', f'V{len(consts[-1])}'))
+        return np.dtype(fields)
+
+    def packer(self) -> Callable[[np.ndarray, Sequence[np.ndarray]], np.ndarray]:
+        """Return pack(times_ns, runs) -> (n,) structured array of the n messages' CDR bytes.
+
+        runs[i] is (n, len of run i); the bytes of row k are encode(times_ns[k], row k of the runs).
+        """
+        dtype = self.dtype()
+        consts = [*self.consts, bytes(self._const)]
+        stamped = self.stamped
+        n_runs = len(self.runs)
+
+        def pack(times_ns: np.ndarray, runs: Sequence[np.ndarray]) -> np.ndarray:
+            out = np.empty(len(times_ns), dtype=dtype)
+            out['encapsulation'] = np.void(ENCAPSULATION)
+            if stamped:
+                sec, nanosec = np.divmod(np.asarray(times_ns, dtype=np.int64), 1_000_000_000)
+                out['sec'] = sec
+                out['nanosec'] = nanosec
+            for i in range(n_runs):
+                if consts[i]:
+                    out[f'c{i}'] = np.void(consts[i])
+                out[f'r{i}'] = runs[i]
+            if consts[-1]:
+                out['tail'] = np.void(consts[-1])
+            return out
+
+        return pack
+
 
 def _header(frame_id: str) -> _Layout:
     return _Layout(stamped=True).string(frame_id)
@@ -111,6 +170,19 @@ class OutputEncoder:
         self.load_frame_id = load_frame_id
         vector = _header(frame_id).doubles(3).encoder()
         wrench = _header(frame_id).doubles(3).zeros(3).encoder()
+        self._layouts = {
+            'pose': _header(frame_id).doubles(7),
+            'odom': _header(frame_id).string(load_frame_id).doubles(7).zeros(36).doubles(6).zeros(36),
+            'bryant_angles': _header(frame_id).doubles(3),
+            'tension': _header(frame_id).doubles(3).zeros(3),
+            'joint_states': _header('').strings(JOINT_NAMES)
+            .uint32(4).doubles(4).uint32(4).doubles(4).uint32(4).doubles(4),
+            'boom_tip': _header(frame_id).doubles(3),
+            'wind': _header(frame_id).doubles(3),
+            'wind_force': _header(frame_id).doubles(3).zeros(3),
+            'effective_area': _Layout(stamped=False).doubles(1),
+        }
+        self._packers = {key: layout.packer() for key, layout in self._layouts.items()}
         self._encoders = {
             'pose': _header(frame_id).doubles(7).encoder(),
             'odom': _header(frame_id).string(load_frame_id).doubles(7).zeros(36).doubles(6).zeros(36).encoder(),
@@ -140,6 +212,35 @@ class OutputEncoder:
             return self._encoders[key](t, ((snap.effective_area,),))
         return self._encoders[key](t, (_VECTORS[key](snap),))
 
+
+    def pack_rows(self, key: str, times_ns: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """Return the CDR bytes of output key for snapshot rows (Simulation.snapshots), one message a row.
+
+        Row k's bytes are encode() of the snapshot of rows[k] at times_ns[k], byte for byte.
+        """
+        if key == 'pose' or key == 'odom':
+            pose = rows[:, [S_POSITION, S_POSITION + 1, S_POSITION + 2, S_ORIENTATION + 1, S_ORIENTATION + 2,
+                            S_ORIENTATION + 3, S_ORIENTATION]]
+            if key == 'pose':
+                return self._packers[key](times_ns, (pose,))
+            twist = rows[:, [S_BODY_VELOCITY, S_BODY_VELOCITY + 1, S_BODY_VELOCITY + 2, S_ANGULAR, S_ANGULAR + 1,
+                             S_ANGULAR + 2]]
+            return self._packers[key](times_ns, (pose, twist))
+        if key == 'joint_states':
+            effort = np.zeros((rows.shape[0], 4))
+            effort[:, 3] = rows[:, S_TENSION]
+            return self._packers[key](times_ns, (rows[:, S_JOINT_POSITIONS:S_JOINT_POSITIONS + 4],
+                                                 rows[:, S_JOINT_VELOCITIES:S_JOINT_VELOCITIES + 4], effort))
+        if key == 'effective_area':
+            return self._packers[key](times_ns, (rows[:, S_AREA:S_AREA + 1],))
+        start = _ROW_VECTORS[key]
+        return self._packers[key](times_ns, (rows[:, start:start + 3],))
+
+
+_ROW_VECTORS = {
+    'bryant_angles': S_BRYANT, 'tension': S_ROPE_FORCE, 'boom_tip': S_TIP, 'wind': S_WIND, 'wind_force': S_WIND_FORCE,
+}
+"""Where each vector output starts in a snapshot row."""
 
 _VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
     'bryant_angles': lambda s: s.bryant_angles,

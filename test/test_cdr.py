@@ -4,12 +4,34 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config
 from crane_wind_sim.cdr import OutputEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
+from crane_wind_sim.core.simulation import (
+    S_ANGULAR,
+    S_AREA,
+    S_BODY_VELOCITY,
+    S_BRYANT,
+    S_CONSTRAINT,
+    S_HOOK,
+    S_JOINT_POSITIONS,
+    S_JOINT_VELOCITIES,
+    S_ORIENTATION,
+    S_POSITION,
+    S_ROPE_FORCE,
+    S_SLACK,
+    S_TENSION,
+    S_TIP,
+    S_VELOCITY,
+    S_WIND,
+    S_WIND_FORCE,
+    SNAPSHOT_SIZE,
+    snapshot_of_row,
+)
 from crane_wind_sim.interface import OUTPUTS, body_velocity, deserialize, output_messages, serialize
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
@@ -124,3 +146,30 @@ def test_encoder_matches_rosbags_for_utf8_frame_ids() -> None:
 def test_encoder_matches_rosbags_for_any_unicode_frame_ids(snap, frame_id, load_frame_id) -> None:
     """For any Unicode frame ids (non-ASCII too), every output's bytes are those rosbags serialises."""
     _assert_same_bytes(snap, frame_id, load_frame_id)
+
+
+def _row(snap: Snapshot) -> np.ndarray:
+    """Return the snapshot row (Simulation.snapshots' layout) of a snapshot."""
+    row = np.zeros(SNAPSHOT_SIZE)
+    for start, values in ((S_POSITION, snap.position), (S_ORIENTATION, snap.orientation), (S_VELOCITY, snap.velocity),
+                          (S_ANGULAR, snap.angular_velocity), (S_BRYANT, snap.bryant_angles),
+                          (S_TENSION, (snap.tension,)), (S_ROPE_FORCE, snap.rope_force), (S_HOOK, snap.hook),
+                          (S_TIP, snap.boom_tip), (S_WIND, snap.wind), (S_WIND_FORCE, snap.wind_force),
+                          (S_AREA, (snap.effective_area,)), (S_JOINT_POSITIONS, snap.joint_positions),
+                          (S_JOINT_VELOCITIES, snap.joint_velocities), (S_CONSTRAINT, (snap.constraint_error,)),
+                          (S_SLACK, (float(snap.slack),)), (S_BODY_VELOCITY, body_velocity(snap))):
+        row[start:start + len(values)] = values
+    return row
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(snapshots, min_size=1, max_size=5), ascii_frames, ascii_frames)
+def test_packed_rows_are_the_encoder_s_bytes(snaps, frame_id, load_frame_id) -> None:
+    """pack_rows over many snapshots gives, row by row, encode()'s bytes (and so rosbags')."""
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
+    rows = np.array([_row(s) for s in snaps])
+    times = np.array([s.time_ns for s in snaps], dtype=np.int64)
+    assert all(snapshot_of_row(s.time_ns, r) == s for s, r in zip(snaps, rows))
+    for key in OUTPUTS:
+        packed = encoder.pack_rows(key, times, rows)
+        assert [p.tobytes() for p in packed] == [encoder.encode(s, key) for s in snaps], key
