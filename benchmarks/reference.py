@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from crane_wind_sim import config
-from crane_wind_sim.cli import _read_inputs
+from crane_wind_sim.bag.simulate import read_inputs
 from crane_wind_sim.core import Simulation, Snapshot
 from crane_wind_sim.core.stepper import Integrator, StepStats
 from crane_wind_sim.offline import InputMessage, ticks
@@ -52,7 +52,7 @@ def load_scenario(name: str = 'paper-crane-cycle', *, rate: float, duration: flo
     """Return a built-in scenario's parameters and input messages at a tick rate, for duration s."""
     scenario = SCENARIOS[name]
     values = config.resolve([scenario.param_path()], [f'rate_hz:={rate!r}'])
-    return Scenario(values, _read_inputs([scenario.inputs_path()]), round(duration * 1e9))
+    return Scenario(values, read_inputs([scenario.inputs_path()]), round(duration * 1e9))
 
 
 def scipy_integrator(method: str, rtol: float, atol: float) -> Integrator:

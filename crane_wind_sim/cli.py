@@ -5,20 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 from . import __version__, config
-from .bag import BagError, BagWriter, read_messages
-from .core import InputError, IntegrationError, ParameterError, Simulation, Snapshot
-from .interface import INPUTS, OUTPUTS, input_key, input_topics, output_messages, resolve
-from .offline import InputMessage, run
+from .bag import BagError
+from .bag.keys import PARAMS_KEY  # noqa: F401 - re-exported for the tests and users of cli
+from .bag.simulate import SimulateError, SimulateOptions
+from .bag.simulate import simulate as run_simulation
+from .bag.writer import COMPRESSIONS
+from .core import InputError, IntegrationError, ParameterError
 from .scenarios import DEFAULT_SCENARIO, SCENARIOS
 
 PROG = 'crane-wind-sim'
-PARAMS_KEY = 'crane_wind_sim.parameters'
 
 
 class CliError(Exception):
@@ -65,6 +66,10 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
     p.add_argument('--quiet', action='store_true', help='no progress')
     p.add_argument('--markers', action='store_true',
                    help='also write ~/markers (RViz/Foxglove MarkerArray) at markers.rate_hz of sim time')
+    p.add_argument('--output-rate', type=float, default=None, metavar='HZ',
+                   help='record the outputs at HZ of sim time (the first tick of each period; default: every tick)')
+    p.add_argument('--compression-format', choices=COMPRESSIONS, default=None,
+                   help='compress the MCAP chunks (read back by ros2 bag, rosbags and mcap; default: none)')
     _wind_args(p)
 
 
@@ -78,143 +83,30 @@ def _wind_args(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
 
 
-def _with_wind(inputs: list[InputMessage], spec: str | None, duration: float, frame_id: str) -> list[InputMessage]:
-    """Return inputs with the wind of --wind SPEC in place of theirs (inputs unchanged without it)."""
-    if spec is None:
-        return inputs
-    from .wind_spec import input_messages, parse_wind_spec
-
-    wind = input_messages(parse_wind_spec(spec), duration=duration, frame_id=frame_id)
-    kept = [m for m in inputs if m.key not in ('wind_speed', 'wind_velocity')]
-    return sorted(kept + wind, key=lambda m: m.time_ns)
+def simulate_options(args: argparse.Namespace) -> SimulateOptions:
+    """Return the SimulateOptions of parsed simulate arguments."""
+    return SimulateOptions(
+        scenario=args.scenario, params=tuple(args.params), overrides=tuple(args.param), inputs=tuple(args.inputs),
+        duration_s=args.duration, out=args.out, storage=args.storage, overwrite=args.overwrite,
+        markers=args.markers, wind=args.wind, output_rate_hz=args.output_rate, compression=args.compression_format,
+    )
 
 
-def _read_inputs(paths: Sequence[Path]) -> list[InputMessage]:
-    topics = input_topics()
-    out = []
-    for m in read_messages(paths, topics=topics):
-        key = input_key(m.topic)
-        assert key is not None  # read_messages keeps only the input topics
-        out.append(InputMessage(m.time_ns, key, m.msg))
-    return out
+def simulate(options: SimulateOptions, *, quiet: bool = False) -> Path:
+    """Run the offline simulation; report progress and warnings on stderr; return the output bag."""
 
+    def say(text: str) -> None:
+        print(f'{PROG}: {text}', file=sys.stderr, flush=True)
 
-class _Progress:
-    def __init__(self, total_ns: int, *, enabled: bool) -> None:
-        self.total = total_ns
-        self.enabled = enabled
-        self.start = time.monotonic()
-        self.last: float | None = None
+    def warn(text: str) -> None:
+        print(f'{PROG}: warning: {text}', file=sys.stderr)
 
-    def __call__(self, time_ns: int) -> None:
-        now = time.monotonic()
-        if self.last is None:  # the clock starts at the first tick, after set-up
-            self.last = now
-        if self.enabled and now - self.last >= 1.0:
-            self.last = now
-            pct = 100.0 * time_ns / self.total
-            print(f'{PROG}: simulated {time_ns * 1e-9:.1f} / {self.total * 1e-9:.1f} s ({pct:.0f} %)',
-                  file=sys.stderr, flush=True)
-
-    def done(self, time_ns: int) -> float:
-        return time.monotonic() - self.start
-
-
-def simulate(args: argparse.Namespace) -> Path:
-    """Run the offline simulation described by the parsed arguments; return the output bag."""
-    scenario = None
-    if args.scenario is not None or (not args.params and not args.inputs):
-        scenario = SCENARIOS[args.scenario or DEFAULT_SCENARIO]
-    files = ([scenario.param_path()] if scenario else []) + list(args.params)
-    inputs_bags = ([scenario.inputs_path()] if scenario else []) + list(args.inputs)
-    values = config.resolve(files, args.param)
-    params = config.to_sim_params(values)
-    duration = args.duration if args.duration is not None else (scenario.duration if scenario else None)
-    if duration is None:
-        msg = 'give --duration (or --scenario)'
-        raise CliError(msg)
-    if not duration > 0.0 or duration > 1.0e7:
-        msg = f'--duration must be in (0, 1e7] s, got {duration!r}'
-        raise CliError(msg)
-    out = args.out or Path('out') / (scenario.name if scenario else 'simulation')
-    inputs = _read_inputs(inputs_bags) if inputs_bags else []
-    inputs = _with_wind(inputs, getattr(args, 'wind', None), duration, values['frame_id'])
-    sim = Simulation(params)
-    duration_ns = round(duration * 1e9)
-    progress = _Progress(duration_ns, enabled=not args.quiet)
-    frame_id = values['frame_id']
-    load_frame = values['load_frame_id']
-    custom = {
-        PARAMS_KEY: config.dump_param_file(values),
-        'crane_wind_sim.version': __version__,
-        'crane_wind_sim.source': 'offline simulate',
-    }
-    if scenario:
-        custom['crane_wind_sim.scenario'] = scenario.name
-    if getattr(args, 'wind', None):
-        custom['crane_wind_sim.wind'] = args.wind
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with BagWriter(out, storage=args.storage, custom_data=custom, overwrite=args.overwrite) as writer:
-        for t in INPUTS.values():
-            writer.add_topic(resolve(t.name), t.msgtype,
-                             qos=None if t.qos != 'sensor' else _sensor_qos())
-        for t in OUTPUTS.values():
-            writer.add_topic(resolve(t.name), t.msgtype)
-        out_topics = {key: resolve(t.name) for key, t in OUTPUTS.items()}
-        in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
-        draw = _marker_writer(values, writer) if getattr(args, 'markers', False) else None
-
-        def fed() -> Any:
-            for m in inputs:
-                if m.time_ns < duration_ns:
-                    writer.write(in_topics[m.key], m.time_ns, m.msg)
-                yield m
-
-        def on_tick(snap: Any) -> None:
-            for key, msg in output_messages(snap, frame_id=frame_id, load_frame_id=load_frame).items():
-                writer.write(out_topics[key], snap.time_ns, msg)
-            if draw is not None:
-                draw(snap)
-            progress(snap.time_ns)
-
-        def warn(time_ns: int, text: str) -> None:
-            print(f'{PROG}: warning: t = {time_ns * 1e-9:.3f} s: {text}', file=sys.stderr)
-
-        run(sim, fed(), duration_ns=duration_ns, on_tick=on_tick,
-            command_interface=values['command_interface'], frame_id=frame_id, on_warning=warn)
-    wall = progress.done(sim.time_ns)
-    if not args.quiet:
-        print(f'{PROG}: {duration:g} s simulated in {wall:.2f} s ({duration / max(wall, 1e-9):.0f}x real time), '
-              f'wrote {out}', file=sys.stderr)
-    return out
-
-
-def _marker_writer(values: dict[str, Any], writer: BagWriter) -> Callable[[Snapshot], None]:
-    """Add the markers' topic to the bag; return what writes them at markers.rate_hz of sim time."""
-    from . import markers
-
-    period = markers.period_ns(values['markers.rate_hz'])
-    if period is None:
-        msg = '--markers needs markers.rate_hz > 0'
-        raise CliError(msg)
-    params = markers.MarkerParams.from_values(values)
-    topic = resolve(markers.TOPIC.name)
-    writer.add_topic(topic, markers.TOPIC.msgtype)
-    last: int | None = None
-
-    def draw(snap: Snapshot) -> None:
-        nonlocal last
-        if markers.due(snap.time_ns, last, period):
-            writer.write(topic, snap.time_ns, markers.marker_array(snap, params))
-            last = snap.time_ns
-
-    return draw
-
-
-def _sensor_qos() -> str:
-    from .bag import qos_profile
-
-    return qos_profile(reliability='best_effort', depth=5)
+    result = run_simulation(options, log=None if quiet else say, warn=warn)
+    if not quiet:
+        wall = result.wall_s
+        say(f'{result.duration_s:g} s simulated in {wall:.2f} s ({result.duration_s / max(wall, 1e-9):.0f}x real time), '
+            f'wrote {result.out}')
+    return result.out
 
 
 def plot(args: argparse.Namespace) -> list[Path]:
@@ -291,14 +183,14 @@ def _demo_live(args: argparse.Namespace) -> int:
 
 def _demo_offline(args: argparse.Namespace) -> None:
     """Run the paper's crane cycle offline, then plot it."""
+    from .plot import plot_bag
+
     out_dir: Path = args.out
-    bag = out_dir / DEFAULT_SCENARIO
-    ns = argparse.Namespace(
-        scenario=DEFAULT_SCENARIO, params=[], param=[], inputs=[], duration=None, out=bag,
-        storage=args.storage, overwrite=True, quiet=False, markers=True,
-    )
-    simulate(ns)
-    plots = plot(argparse.Namespace(bag=bag, out=out_dir / f'{DEFAULT_SCENARIO}_plots'))
+    bag = simulate(SimulateOptions(scenario=DEFAULT_SCENARIO, out=out_dir / DEFAULT_SCENARIO, storage=args.storage,
+                                   overwrite=True, markers=True))
+    plots = plot_bag(bag, out_dir / f'{DEFAULT_SCENARIO}_plots')
+    for f in plots:
+        print(f)
     print(f'{PROG}: bag {bag}, {len(plots)} plots in {out_dir / f"{DEFAULT_SCENARIO}_plots"}', file=sys.stderr)
 
 
@@ -556,7 +448,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
         if args.command == 'simulate':
-            simulate(args)
+            simulate(simulate_options(args), quiet=args.quiet)
         elif args.command == 'plot':
             plot(args)
         elif args.command == 'demo':
@@ -569,7 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return validate(args)
         elif args.command == 'sweep':
             return sweep(args)
-    except (CliError, ParameterError, InputError, BagError, IntegrationError) as exc:
+    except (CliError, SimulateError, ParameterError, InputError, BagError, IntegrationError) as exc:
         print(f'{PROG}: error: {exc}', file=sys.stderr)
         return 2
     except KeyboardInterrupt:

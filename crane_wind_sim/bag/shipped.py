@@ -124,16 +124,13 @@ def write_anemometer(path: Path, toa5: Path, *, crane_gusts: bool = False) -> fl
 
 def write_golden(path: Path, scenario: str) -> None:
     """Write a scenario's golden bag: simulate's output, reduced to GOLDEN_OUTPUTS and inputs."""
-    from ..cli import simulate  # the command itself makes the golden bags
+    from .simulate import SimulateOptions, simulate  # what the command runs makes the golden bags
 
     keep = {resolve(t.name) for t in INPUTS.values()}
     keep |= {resolve(OUTPUTS[k].name) for k in GOLDEN_OUTPUTS}
     with tempfile.TemporaryDirectory(dir=path.parent) as tmp:
         full = Path(tmp) / 'full'
-        simulate(argparse.Namespace(
-            scenario=scenario, params=[], param=[], inputs=[], duration=None, out=full,
-            storage='mcap', overwrite=False, quiet=True, markers=False, wind=None,
-        ))
+        simulate(SimulateOptions(scenario=scenario, out=full))
         info = bag_info(full)
         topics = [t for t in info.topics if t.topic in keep and t.count]
         with BagWriter(path, custom_data=info.custom_data, overwrite=True, compress=True) as writer:

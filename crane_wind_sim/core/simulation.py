@@ -758,7 +758,7 @@ class Simulation:
         The input side of advance() for n ticks, without integrating: before_tick(k) is called
         with the sim time at tick k's start (time_ns reads it), to apply what arrives by then
         (set_wind, command_velocity, ...); then the held inputs, their ages and staleness give
-        tick k's row. Afterwards the time is back where it was, the inputs are held as after
+        tick k's row. If before_tick(k) returns False, the plan ends before tick k (k rows). Afterwards the time is back where it was, the inputs are held as after
         the last call: advance_ticks(plan) then runs the ticks.
         """
         dt_ns = self._params.integrator.dt_ns
@@ -774,8 +774,9 @@ class Simulation:
             for k in range(n):
                 t = start + k * dt_ns
                 self._time_ns = t
-                if before_tick is not None:
-                    before_tick(k)
+                if before_tick is not None and before_tick(k) is False:
+                    n = k
+                    break
                 if row is None or seen != self._inputs_set or (recheck is not None and t >= recheck):
                     if row is not None:
                         modes[first:k], values[first:k], winds[first:k] = row
@@ -788,7 +789,7 @@ class Simulation:
                 modes[first:n], values[first:n], winds[first:n] = row
         finally:
             self._time_ns = start
-        return HeldInputs(modes, values, winds)
+        return HeldInputs(modes[:n], values[:n], winds[:n])
 
     def advance_ticks(self, held: HeldInputs) -> TickBatch:
         """Advance len(held.winds) ticks in one compiled call, tick k with held's row k in force.
