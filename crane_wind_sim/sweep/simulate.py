@@ -20,9 +20,14 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import config
-from ..control.cycle import Move, cycle_velocities, scaled
+from ..control.cycle import RAMP_S, Move, cycle_velocities, scaled
 from ..core import Simulation
+from ..core.actuator import HOLD, VELOCITY
+from ..core.aero import profile_factor
+from ..core.crane import boom_tip
+from ..core.jit import ENABLED as COMPILED
 from ..core.params import JOINT_NAMES, SimParams
+from ..core.simulation import ABSURD_WIND, S_HOOK, S_JOINT_VELOCITIES, S_SLACK, S_TENSION, S_TIP, HeldInputs
 from ..core.wind import Constant, Kaimal, Recorded, eog_speed, to_world, turbulence_intensity
 from .metrics import METRICS, residual_swing, rope_angles, wind_limits
 from .runs import RunDef, node_values, sweep_values
@@ -106,35 +111,54 @@ def _tip_wind_needed(params: SimParams) -> bool:
     return params.aero.profile == 'power_law' and params.aero.anemometer_mount == 'fixed'
 
 
-def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
-    """Run one simulation of the sweep; return its metrics (METRICS names).
+BLOCK_TICKS = 20_000
+"""Ticks per compiled call of a run."""
 
-    Raises:
-        Exception: Whatever the parameters, the wind or the integration raise (ParameterError,
-            InputError, IntegrationError, ...).
+
+def _commands(params: SimParams, moves: tuple[Move, ...], n: int, dt: float, active: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Return the joint commands in force over each tick: the cycle's velocities, clamped as command_velocity does.
+
+    Tick by tick, the run commands cycle_velocities(k dt) whenever it changes and at least every
+    half command timeout, so no command goes stale: over tick k the velocity of tick k is in force.
     """
-    values = node_values(spec, run.values)
-    params = config.to_sim_params(values)
-    lift = config.to_lift_params(values)
-    sim = Simulation(params)
-    dt_ns = params.integrator.dt_ns
-    dt = dt_ns * 1e-9
-    warm_ticks = _ticks(spec.warmup, dt_ns)
-    n = warm_ticks + _ticks(spec.duration, dt_ns)
-    warmup = warm_ticks * dt_ns * 1e-9
-    times = np.arange(n, dtype=np.int64) * dt_ns * 1e-9
-    wind = wind_series(spec, run, values, times, warmup)
-    winds = wind.tolist()
-    moves = _moves(spec, sweep_values(run.values)['cycle.speed_factor'], warmup)
-    stride = max(1, round(params.integrator.rate_hz / spec.sample_rate_hz))
-    timeout = params.inputs.command_timeout
-    refresh = max(1, math.floor(0.5 * timeout / dt)) if timeout > 0.0 else n + 1
-    tip_wind = _tip_wind_needed(params)
-    cycle_end = max((m.end for m in moves), default=warmup)
-    # A joint that stops inside a tick may keep a velocity of rounding size (1e-17): that is rest.
-    at_rest = [REST_FRACTION * lim.max_velocity for lim in params.crane.limits]
+    velocities = np.zeros((n, len(JOINT_NAMES)))
+    t = np.arange(n) * dt
+    for move in moves:  # cycle_velocities' sum, in its order
+        inside = (move.start <= t) & (t < move.end - RAMP_S - 1e-9)
+        velocities[inside, JOINT_NAMES.index(move.joint)] += move.speed
+    vmax = np.array([lim.max_velocity for lim in params.crane.limits])
+    values = np.minimum(vmax, np.maximum(-vmax, velocities))
+    modes = np.full((n, len(JOINT_NAMES)), VELOCITY if active else HOLD, dtype=np.int64)
+    return modes, values
 
-    speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
+
+def _first_bad_wind(wind: np.ndarray) -> int | None:
+    """Return the first tick whose wind set_wind refuses (not finite, or absurd), None if none."""
+    speed = np.sqrt((wind * wind).sum(axis=1))
+    suspect = np.flatnonzero(~np.isfinite(speed) | (speed > ABSURD_WIND * (1.0 - 1e-9)))
+    for k in suspect.tolist():
+        vel = tuple(wind[k].tolist())
+        if not all(math.isfinite(v) for v in vel) or math.hypot(*vel) > ABSURD_WIND:
+            return k
+    return None
+
+
+def _tip_speeds(params: SimParams, q_start: np.ndarray, wind: np.ndarray) -> np.ndarray:
+    """Return the horizontal wind speed at the boom tip over each tick (Simulation.boom_tip_wind at its start)."""
+    crane, aero = params.crane, params.aero
+    out = np.empty(wind.shape[0])
+    zero = (0.0, 0.0, 0.0, 0.0)
+    for k, (q, w) in enumerate(zip(q_start.tolist(), wind.tolist(), strict=True)):
+        tip, _, _ = boom_tip(tuple(q), zero, zero, crane.pivot_radius, crane.pivot_height)
+        f = profile_factor(tip[2], aero.anemometer_height, aero.profile_exponent)
+        out[k] = math.hypot(f * w[0], f * w[1])
+    return out
+
+
+def _look_per_tick(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Move, ...], n: int, dt: float,
+                   stride: int, refresh: int, tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
+    """Run the ticks one by one (set_wind, command_velocity, advance); return the samples (the reference)."""
+    winds = wind.tolist()
     sample_t: list[float] = []
     tension: list[float] = []
     rope: list[tuple[float, float, float]] = []
@@ -168,6 +192,77 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
         sim.advance()
         if (k + 1) % stride == 0 or k + 1 == n:
             look()
+
+    return sample_t, tension, rope, rest, slack
+
+
+def _look_batched(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Move, ...], n: int, dt: float,
+                  stride: int, refresh: int, tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
+    """Run the ticks in blocks of one compiled call each; return the samples, those of _look_per_tick."""
+    modes, values = _commands(params, moves, n, dt, bool(moves))
+    bad = _first_bad_wind(wind)
+    sim.set_wind(tuple(wind[0].tolist()))  # what the first look sees, as tick by tick
+    first = sim.snapshot()
+    sample_t = [first.time_ns * 1e-9]
+    tension = [first.tension]
+    rope = [(first.hook[0] - first.boom_tip[0], first.hook[1] - first.boom_tip[1], first.hook[2] - first.boom_tip[2])]
+    rest = [all(abs(v) <= r for v, r in zip(first.joint_velocities, at_rest))]
+    slack = [first.slack]
+    q_start = np.array([first.joint_positions])
+    end = n if bad is None else bad
+    for k0 in range(0, end, BLOCK_TICKS):
+        k1 = min(end, k0 + BLOCK_TICKS)
+        batch = sim.advance_ticks(HeldInputs(modes[k0:k1], values[k0:k1], wind[k0:k1]))
+        if tip_wind:
+            speeds[k0:k1] = _tip_speeds(params, np.vstack([q_start, batch.joint_positions[:-1]]), wind[k0:k1])
+            q_start = batch.joint_positions[-1:]
+        ticks = np.arange(k0, k1)
+        sampled = np.flatnonzero(((ticks + 1) % stride == 0) | (ticks + 1 == n))
+        rows = sim.snapshots(batch, sampled)
+        sample_t += (batch.times_ns()[sampled] * 1e-9).tolist()
+        tension += rows[:, S_TENSION].tolist()
+        rope += [tuple(r) for r in (rows[:, S_HOOK:S_HOOK + 3] - rows[:, S_TIP:S_TIP + 3]).tolist()]
+        joint_v = np.abs(rows[:, S_JOINT_VELOCITIES:S_JOINT_VELOCITIES + 4])
+        rest += (joint_v <= np.asarray(at_rest)).all(axis=1).tolist()
+        slack += (rows[:, S_SLACK] != 0.0).tolist()
+    if bad is not None:
+        sim.set_wind(tuple(wind[bad].tolist()))  # raises the tick-by-tick run's InputError
+    return sample_t, tension, rope, rest, slack
+
+
+def simulate_run(spec: SweepSpec, run: RunDef, *, batch: bool = True) -> dict[str, Any]:
+    """Run one simulation of the sweep; return its metrics (METRICS names).
+
+    batch=False runs the ticks one by one: the reference the compiled blocks are held to.
+
+    Raises:
+        Exception: Whatever the parameters, the wind or the integration raise (ParameterError,
+            InputError, IntegrationError, ...).
+    """
+    values = node_values(spec, run.values)
+    params = config.to_sim_params(values)
+    lift = config.to_lift_params(values)
+    sim = Simulation(params)
+    dt_ns = params.integrator.dt_ns
+    dt = dt_ns * 1e-9
+    warm_ticks = _ticks(spec.warmup, dt_ns)
+    n = warm_ticks + _ticks(spec.duration, dt_ns)
+    warmup = warm_ticks * dt_ns * 1e-9
+    times = np.arange(n, dtype=np.int64) * dt_ns * 1e-9
+    wind = wind_series(spec, run, values, times, warmup)
+    moves = _moves(spec, sweep_values(run.values)['cycle.speed_factor'], warmup)
+    stride = max(1, round(params.integrator.rate_hz / spec.sample_rate_hz))
+    timeout = params.inputs.command_timeout
+    refresh = max(1, math.floor(0.5 * timeout / dt)) if timeout > 0.0 else n + 1
+    tip_wind = _tip_wind_needed(params)
+    cycle_end = max((m.end for m in moves), default=warmup)
+    # A joint that stops inside a tick may keep a velocity of rounding size (1e-17): that is rest.
+    at_rest = [REST_FRACTION * lim.max_velocity for lim in params.crane.limits]
+
+    speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
+    look = _look_batched if batch and COMPILED else _look_per_tick
+    sample_t, tension, rope, rest, slack = look(sim, params, wind, moves, n, dt, stride, refresh, tip_wind,
+                                                at_rest, speeds)
 
     t = np.asarray(sample_t)
     measured = t >= warmup - 1e-12

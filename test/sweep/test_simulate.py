@@ -119,3 +119,35 @@ def test_gust_at_the_boom_tip_through_the_profile() -> None:
     m = simulate_run(spec, run_def(spec, 0))
     tip = 1.55 + 8.0 * math.sin(math.radians(20.0))
     assert m['max_gust_mps'] == pytest.approx(15.0 * (tip / 10.0) ** 0.14, rel=1e-9)
+
+
+@pytest.mark.parametrize(('parameters', 'top'), [
+    ({'wind.mean': 9.0, 'wind.turbulence': 'B', 'gust.amplitude': 5.0, 'gust.start': 3.0, 'rope.length': 5.0},
+     {'cycle': 'paper', 'duration': 45.0, 'warmup': 5.0}),
+    ({'wind.mean': 15.0, 'wind.profile': 'power_law', 'wind.anemometer_mount': 'fixed', 'cycle.speed_factor': 0.7},
+     {'cycle': 'paper', 'duration': 42.0, 'metrics': {'sample_rate_hz': 33.0}}),
+    ({'wind.mean': 6.0, 'commands.timeout': 0.0, 'rate_hz': 250.0}, {'cycle': 'paper', 'duration': 41.0}),
+    ({'wind.mean': 3.0}, {'duration': 7.0}),
+])
+def test_batched_run_equals_the_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any]) -> None:
+    """Compiled blocks and the per-tick loop give the same metrics to the last bit (turbulence, tip wind, cycles)."""
+    spec = spec_of(_doc(parameters, runs=2, **top))
+    for number in range(2):
+        run = run_def(spec, number)
+        fast = simulate_run(spec, run)
+        slow = simulate_run(spec, run, batch=False)
+        assert fast.keys() == slow.keys()
+        for key in fast:
+            assert fast[key] == slow[key] or (math.isnan(fast[key]) and math.isnan(slow[key])), key
+
+
+def test_absurd_wind_fails_the_batched_run_as_the_tick_by_tick_one() -> None:
+    """A gust past the absurd-wind limit: the same failure text from both loops."""
+    spec = spec_of(_doc({'wind.mean': 100.0, 'gust.amplitude': 80.0, 'gust.start': 1.0}, duration=20.0))
+    results = []
+    for batch in (True, False):
+        with pytest.raises(Exception) as info:  # noqa: PT011 - the class is compared below
+            simulate_run(spec, run_def(spec, 0), batch=batch)
+        results.append((type(info.value), str(info.value)))
+    assert results[0] == results[1]
+    assert 'absurd' in results[0][1]
