@@ -30,6 +30,11 @@ from crane_wind_sim.sweep.backends import local_cores
 from crane_wind_sim.sweep.simulate import warm_up
 
 
+ANCHOR_RUN_CPU = '0.20-0.40'
+"""CPU seconds of one 60-s run before the runs went in compiled blocks (issue 15, this machine)."""
+TARGET_RUN_CPU = 0.05
+
+
 def _doc(runs: int, duration: float, sample_rate_hz: float = 20.0) -> dict[str, Any]:
     return {
         'name': 'bench', 'seed': 7, 'runs': runs, 'duration': duration, 'cycle': 'paper',
@@ -74,14 +79,14 @@ def throughput(runs: int, workers: int) -> Throughput:
     return Throughput(runs / wall, steady, cpu / runs)
 
 
-def cost(duration: float, sample_rate_hz: float = 20.0, repeats: int = 3) -> tuple[float, float]:
+def cost(duration: float, sample_rate_hz: float = 20.0, repeats: int = 3, *, batch: bool = True) -> tuple[float, float]:
     """Return the best (wall s, CPU s) of repeats runs of the given simulated duration, in this process."""
     spec = parse_spec(_doc(1, duration, sample_rate_hz))
     run = run_def(spec, 0)
     wall = cpu = float('inf')
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        simulate_run(spec, run)
+        simulate_run(spec, run, batch=batch)
         wall = min(wall, time.perf_counter() - start)
         cpu = min(cpu, time.process_time() - start_cpu)
     return wall, cpu
@@ -109,6 +114,10 @@ def main() -> int:
         steady = max(t.steady for t in got)
         cpu = float(np.median([t.cpu_per_run for t in got]))
         print(f'{workers:>8} {wall:>12.2f} {steady:>14.2f} {cpu:>10.3f} {60.0 * wall:>12.0f}')
+
+    fast, slow = cost(60.0)[1], cost(60.0, batch=False)[1]
+    print(f'\none 60-s run in this process: {fast:.3f} CPU s in compiled blocks, {slow:.3f} CPU s tick by tick '
+          f'(anchor: {ANCHOR_RUN_CPU} CPU s before issue 15, <= {TARGET_RUN_CPU:g} wanted)')
 
     print('\none run in this process, by simulated duration (the cycle, then the crane at rest in turbulence)')
     print(f'{"sim s":>8} {"wall s":>9} {"CPU s":>9} {"CPU ms per sim s":>17}')

@@ -10,7 +10,12 @@ from collections.abc import Callable, Iterable, Iterator
 from typing import Any, NamedTuple
 
 from .core import InputError, Simulation, Snapshot
+from .core.simulation import TickBatch
 from .interface import INPUTS, apply_input
+
+
+BLOCK_TICKS = 4096
+"""Ticks per compiled call of batches()."""
 
 
 class InputMessage(NamedTuple):
@@ -88,3 +93,67 @@ def run(
     for _ in ticks(sim, inputs, duration_ns=duration_ns, command_interface=command_interface,
                    frame_id=frame_id, on_warning=on_warning):
         on_tick(sim.snapshot())
+
+
+def batches(
+    sim: Simulation,
+    inputs: Iterable[InputMessage],
+    *,
+    duration_ns: int,
+    command_interface: str = 'velocity',
+    frame_id: str = 'world',
+    on_warning: Callable[[int, str], None] | None = None,
+    on_pull: Callable[[int, InputMessage], None] | None = None,
+    block_ticks: int = BLOCK_TICKS,
+) -> Iterator[TickBatch]:
+    """Step sim as ticks() does, block_ticks ticks per compiled call; yield each block's TickBatch.
+
+    The same ticks, inputs and numbers as ticks() to the last bit (Simulation.advance_many);
+    Simulation.snapshots(batch) gives what snapshot() would show after each tick.
+
+    Args:
+        sim, inputs, duration_ns, command_interface, frame_id, on_warning: As for ticks().
+        on_pull: Called with (tick index from the start, message) as each input message is
+            taken from inputs: the first before tick 0, each next one as the one before it is
+            applied (where ticks() takes them).
+        block_ticks: Ticks per compiled call.
+
+    Raises:
+        InputError: An input message is invalid (after the block of the ticks before it).
+        IntegrationError: The integrator failed.
+    """
+    pending = iter(inputs)
+    base = 0
+    failure: InputError | None = None
+
+    def pull(k: int) -> InputMessage | None:
+        m = next(pending, None)
+        if m is not None and on_pull is not None:
+            on_pull(base + k, m)
+        return m
+
+    def before_tick(k: int) -> bool:
+        nonlocal nxt, failure
+        t = sim.time_ns
+        while nxt is not None and nxt.time_ns <= t:
+            try:
+                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=command_interface, frame_id=frame_id)
+            except InputError as exc:
+                failure = InputError(f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}')
+                return False
+            if on_warning is not None:
+                for text in warnings:
+                    on_warning(nxt.time_ns, text)
+            nxt = pull(k)
+        return True
+
+    dt_ns = sim.params.integrator.dt_ns
+    total = max(0, -(-(duration_ns - sim.time_ns) // dt_ns))
+    nxt = pull(0)
+    while base < total and failure is None:
+        batch = sim.advance_many(min(block_ticks, total - base), before_tick)
+        if batch.states.shape[0]:
+            yield batch
+        base += batch.states.shape[0]
+    if failure is not None:
+        raise failure

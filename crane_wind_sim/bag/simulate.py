@@ -27,11 +27,11 @@ import numpy as np
 
 from .. import __version__, config, markers
 from ..cdr import OutputEncoder
-from ..core import InputError, Simulation, Snapshot
+from ..core import Simulation, Snapshot
 from ..core.jit import ENABLED as COMPILED
 from ..core.simulation import snapshot_of_row
-from ..interface import INPUTS, OUTPUTS, apply_input, input_key, input_topics, output_messages, resolve
-from ..offline import InputMessage, run
+from ..interface import INPUTS, OUTPUTS, input_key, input_topics, output_messages, resolve
+from ..offline import InputMessage, batches, run
 from ..scenarios import DEFAULT_SCENARIO, SCENARIOS
 from .keys import PARAMS_KEY
 from .qos import qos_profile
@@ -39,8 +39,6 @@ from .reader import read_messages
 from .typestore import jazzy_typestore
 from .writer import BagWriter, Compression, Storage
 
-BLOCK_TICKS = 4096
-"""Ticks per block of the batched loop (about 0.5 MB of outputs at 100 Hz)."""
 MAX_DURATION_S = 1.0e7
 
 
@@ -279,49 +277,23 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     it is applied (the first before the first tick), a tick's outputs after it, then its markers.
     """
     frame_id = values['frame_id']
-    command_interface = values['command_interface']
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=values['load_frame_id'])
     out_topics = [resolve(t.name) for t in OUTPUTS.values()]
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
     typestore = jazzy_typestore()
-    say = _warn_at(warn)
-    dt_ns = sim.params.integrator.dt_ns
-    total = -(-duration_ns // dt_ns)
-    pending = iter(inputs)
-    nxt: InputMessage | None = None
     extras: list[tuple[int, int, str, int, bytes]] = []
     """(tick, phase, topic, time, data): phase 0 before the tick's outputs, 2 after them."""
-    failure: InputError | None = None
-    base = 0
 
-    def pull(k: int) -> InputMessage | None:
-        m = next(pending, None)
-        if m is not None and m.time_ns < duration_ns:
+    def pulled(tick: int, m: InputMessage) -> None:
+        if m.time_ns < duration_ns:
             data = bytes(typestore.serialize_cdr(m.msg, INPUTS[m.key].msgtype))
-            extras.append((base + k, 0, in_topics[m.key], m.time_ns, data))
-        return m
+            extras.append((tick, 0, in_topics[m.key], m.time_ns, data))
 
-    def before_tick(k: int) -> bool:
-        nonlocal nxt, failure
-        t = sim.time_ns
-        while nxt is not None and nxt.time_ns <= t:
-            try:
-                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=command_interface, frame_id=frame_id)
-            except InputError as exc:
-                failure = InputError(f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}')
-                return False
-            for text in warnings:
-                say(nxt.time_ns, text)
-            nxt = pull(k)
-        return True
-
-    nxt = pull(0)
     last: int | None = None
-    while base < total:
-        batch = sim.advance_many(min(BLOCK_TICKS, total - base), before_tick)
+    base = 0
+    for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface'],
+                         frame_id=frame_id, on_warning=_warn_at(warn), on_pull=pulled):
         n = batch.states.shape[0]
-        if n == 0:
-            break  # an invalid input at the block's first tick
         times = batch.times_ns()
         if period is None:
             chosen = np.ones(n, dtype=bool)
@@ -356,7 +328,3 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
         writer.write_rows(out_topics, out_times, payloads, placed)
         base += n
         progress(int(times[-1]))
-        if failure is not None:
-            break
-    if failure is not None:
-        raise failure
