@@ -17,7 +17,7 @@ from crane_wind_sim import config
 from crane_wind_sim.bag.simulate import read_inputs
 from crane_wind_sim.core import Simulation, Snapshot
 from crane_wind_sim.core.stepper import Integrator, StepStats
-from crane_wind_sim.offline import InputMessage, ticks
+from crane_wind_sim.offline import InputMessage, batches, ticks
 from crane_wind_sim.scenarios import SCENARIOS
 
 T = TypeVar('T')
@@ -100,6 +100,18 @@ def trajectory(
         if snapshots:
             kept.append(sim.snapshot())
     return Run(time.perf_counter() - start, np.array(rows), evals, kept)
+
+
+def batched_trajectory(values: dict[str, Any], inputs: Sequence[InputMessage], duration_ns: int) -> Run:
+    """Run the core on the inputs for duration_ns in compiled blocks (offline.batches); time the loop."""
+    sim = Simulation(config.to_sim_params(values))
+    rows: list[np.ndarray] = []
+    evals = 0
+    start = time.perf_counter()
+    for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface']):
+        rows.append(batch.states[:, 0:3])
+        evals += batch.evaluations
+    return Run(time.perf_counter() - start, np.vstack(rows), evals, [])
 
 
 def reference(scenario: Scenario) -> Run:

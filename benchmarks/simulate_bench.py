@@ -7,8 +7,10 @@ again and again (every other cycle with its speeds reversed, so the crane stays 
 at 20 Hz on joint_commands, under the shipped crane-gust anemometer bag (wind/velocity at 20 Hz,
 a real record scaled to an 18 m/s peak), with the paper's crane (msg_config/paper_crane.yaml) at
 100 Hz. Every output is written at every tick into MCAP. The figure is the real-time factor of the
-whole command, from reading the input bags to the closed output bag, best of --repeat runs, for
-each of a few option sets, beside its anchor (issue 15: 45x before, at least 400x wanted).
+whole command, from reading the input bags to the closed output bag, best of --repeat runs, wall
+and CPU (the machine is shared: CPU time moves less), for each of a few option sets, beside its
+anchor (issue 15: 45x before, at least 400x wanted); last, once, the tick-by-tick loop that
+simulate ran before (SimulateOptions(batch=False), writing the same bag).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from crane_wind_sim.bag import BagWriter, read_messages
@@ -26,12 +29,13 @@ from crane_wind_sim.resources import share_path
 from crane_wind_sim.scenarios import crane_cycle_commands
 
 CYCLE_S = 40.0
-OPTION_SETS: tuple[tuple[str, list[str]], ...] = (
+OPTION_SETS: tuple[tuple[str, list[str] | None], ...] = (
     ('(defaults: every output every tick)', []),
     ('--compression-format zstd', ['--compression-format', 'zstd']),
     ('--compression-format lz4', ['--compression-format', 'lz4']),
     ('--output-rate 20', ['--output-rate', '20']),
     ('--storage sqlite3', ['--storage', 'sqlite3']),
+    ('tick by tick (the loop before; once)', None),
 )
 """The option sets timed, each on top of the base command."""
 ANCHOR_BEFORE = 45.0
@@ -75,6 +79,13 @@ def run(argv: list[str]) -> tuple[float, float]:
     return wall, cpu
 
 
+def timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """Call fn once; return its wall and CPU time, s."""
+    start, cpu = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - start, time.process_time() - cpu
+
+
 def main() -> None:
     """Print the real-time factors."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -103,7 +114,14 @@ def main() -> None:
               f'every output every tick, MCAP; best of {args.repeat}')
         print(f'{"options":<40} {"wall s":>7} {"x real time":>11} {"CPU s":>7} {"x (CPU)":>8}   anchor')
         for label, extra in OPTION_SETS:
-            wall, cpu = min(run([*base, *extra]) for _ in range(args.repeat))
+            if extra is None:  # the tick-by-tick loop, as simulate ran before issue 15
+                from crane_wind_sim.bag.simulate import SimulateOptions, simulate
+
+                options = SimulateOptions(params=(share_path('msg_config', 'paper_crane.yaml'),), inputs=(inputs,),
+                                          duration_s=args.duration, out=Path(tmp) / 'out', overwrite=True, batch=False)
+                wall, cpu = timed(lambda: simulate(options))
+            else:
+                wall, cpu = min(run([*base, *extra]) for _ in range(args.repeat))
             print(f'{label:<40} {wall:7.3f} {args.duration / wall:11.1f} {cpu:7.3f} {args.duration / cpu:8.1f}   '
                   f'{ANCHOR_BEFORE:g}x before, >= {TARGET:g}x wanted')
 

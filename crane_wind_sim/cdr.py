@@ -36,7 +36,7 @@ from .core.simulation import (
     S_WIND,
     S_WIND_FORCE,
 )
-from .interface import body_velocity
+from .interface import INPUTS, body_velocity
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""
@@ -249,3 +249,68 @@ _VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
     'wind': lambda s: s.wind,
     'wind_force': lambda s: s.wind_force,
 }
+
+
+class InputEncoder:
+    """The inputs' CDR bytes, byte for byte rosbags' serialize_cdr (test/test_cdr.py), for simulate's input log.
+
+    wind/speed, wind/velocity and joint_commands are packed from layouts worked out once per frame
+    id, joint names and array lengths (the double arrays copied as their bytes); anything else
+    (~/commands, arrays that are not float64) goes to rosbags.
+    """
+
+    def __init__(self) -> None:
+        """Start with no layouts."""
+        from .interface import TYPESTORE
+
+        self._typestore = TYPESTORE
+        self._layouts: dict[tuple[Any, ...], tuple[bytes, ...]] = {}
+
+    def _consts(self, key: tuple[Any, ...], build: Callable[[], _Layout]) -> tuple[bytes, ...]:
+        """Return the constant runs of a layout (built on first use): before each run of doubles, then the tail."""
+        consts = self._layouts.get(key)
+        if consts is None:
+            layout = build()
+            consts = self._layouts[key] = (*layout.consts, bytes(layout._const))
+        return consts
+
+    def encode(self, key: str, msg: Any) -> bytes:
+        """Return the CDR bytes of an input message on INPUTS key."""
+        if key == 'wind_speed':
+            return ENCAPSULATION + _DOUBLE.pack(msg.data)
+        if key == 'wind_velocity':
+            frame = msg.header.frame_id
+            c = self._consts(('v', frame), lambda: _header(frame).doubles(3))
+            v = msg.vector
+            return b''.join((ENCAPSULATION, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec),
+                             c[0], _VECTOR.pack(v.x, v.y, v.z), c[1]))
+        if key == 'joint_commands':
+            arrays = (msg.position, msg.velocity, msg.effort)
+            if all(isinstance(a, np.ndarray) and a.dtype == _F8 and a.ndim == 1 for a in arrays):
+                frame, names = msg.header.frame_id, tuple(msg.name)
+                lengths = tuple(a.size for a in arrays)
+
+                def build() -> _Layout:
+                    layout = _header(frame).strings(names)
+                    for n in lengths:
+                        layout.uint32(n)
+                        if n:
+                            layout.doubles(n)
+                    return layout
+
+                c = self._consts(('j', frame, names, lengths), build)
+                parts = [ENCAPSULATION, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+                i = 0
+                for a in arrays:
+                    if a.size:
+                        parts.append(c[i])
+                        parts.append(a.tobytes())
+                        i += 1
+                parts.append(b''.join(c[i:]))
+                return b''.join(parts)
+        return bytes(self._typestore.serialize_cdr(msg, INPUTS[key].msgtype))
+
+
+_DOUBLE = struct.Struct('<d')
+_VECTOR = struct.Struct('<3d')
+_F8 = np.dtype('<f8')

@@ -186,6 +186,8 @@ def deserialize(data: bytes, msgtype: str) -> Any:
 
 
 def _finite_list(values: Any) -> list[float]:
+    if isinstance(values, np.ndarray) and values.dtype == np.float64:
+        return values.tolist()  # type: ignore[no-any-return]  # the same floats, at a fraction of the cost
     return [float(v) for v in values]
 
 

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config
-from crane_wind_sim.cdr import OutputEncoder
+from crane_wind_sim.cdr import InputEncoder, OutputEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
 from crane_wind_sim.core.simulation import (
     S_ANGULAR,
@@ -32,7 +32,7 @@ from crane_wind_sim.core.simulation import (
     SNAPSHOT_SIZE,
     snapshot_of_row,
 )
-from crane_wind_sim.interface import OUTPUTS, body_velocity, deserialize, output_messages, serialize
+from crane_wind_sim.interface import OUTPUTS, TYPESTORE, body_velocity, deserialize, output_messages, serialize
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -173,3 +173,31 @@ def test_packed_rows_are_the_encoder_s_bytes(snaps, frame_id, load_frame_id) -> 
     for key in OUTPUTS:
         packed = encoder.pack_rows(key, times, rows)
         assert [p.tobytes() for p in packed] == [encoder.encode(s, key) for s in snaps], key
+
+
+_T = TYPESTORE.types
+stamps = st.builds(_T['builtin_interfaces/msg/Time'], sec=st.integers(-2**31, 2**31 - 1),
+                   nanosec=st.integers(0, 2**32 - 1))
+headers = st.builds(_T['std_msgs/msg/Header'], stamp=stamps, frame_id=st.text(max_size=10))
+arrays = st.lists(finite, max_size=5).map(lambda v: np.array(v, dtype=np.float64))
+input_messages = st.one_of(
+    st.tuples(st.just('wind_speed'), st.builds(_T['std_msgs/msg/Float64'], data=finite)),
+    st.tuples(st.just('wind_velocity'), st.builds(
+        _T['geometry_msgs/msg/Vector3Stamped'], header=headers,
+        vector=st.builds(_T['geometry_msgs/msg/Vector3'], x=finite, y=finite, z=finite))),
+    st.tuples(st.just('joint_commands'), st.builds(
+        _T['sensor_msgs/msg/JointState'], header=headers, name=st.lists(st.text(max_size=9), max_size=5),
+        position=arrays, velocity=arrays, effort=arrays)),
+    st.tuples(st.just('commands'), st.builds(
+        _T['std_msgs/msg/Float64MultiArray'], layout=st.just(_T['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)),
+        data=arrays)),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(input_messages, min_size=1, max_size=4))
+def test_input_encoder_matches_rosbags(messages) -> None:
+    """Any wind, wind vector, joint command (names, empty or full arrays, any frame) packs as rosbags serialises."""
+    encoder = InputEncoder()
+    for key, msg in messages + messages:  # the second time from the cached layouts
+        assert encoder.encode(key, msg) == serialize(msg), key

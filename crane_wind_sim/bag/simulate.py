@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import __version__, config, markers
-from ..cdr import OutputEncoder
+from ..cdr import InputEncoder, OutputEncoder
 from ..core import Simulation, Snapshot
 from ..core.jit import ENABLED as COMPILED
 from ..core.simulation import snapshot_of_row
@@ -281,13 +281,13 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     out_topics = [resolve(t.name) for t in OUTPUTS.values()]
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
     typestore = jazzy_typestore()
+    packer = InputEncoder()
     extras: list[tuple[int, int, str, int, bytes]] = []
     """(tick, phase, topic, time, data): phase 0 before the tick's outputs, 2 after them."""
 
     def pulled(tick: int, m: InputMessage) -> None:
         if m.time_ns < duration_ns:
-            data = bytes(typestore.serialize_cdr(m.msg, INPUTS[m.key].msgtype))
-            extras.append((tick, 0, in_topics[m.key], m.time_ns, data))
+            extras.append((tick, 0, in_topics[m.key], m.time_ns, packer.encode(m.key, m.msg)))
 
     last: int | None = None
     base = 0
