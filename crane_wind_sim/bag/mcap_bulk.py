@@ -12,6 +12,7 @@ byte (test/bag/test_mcap_bulk.py).
 
 from __future__ import annotations
 
+import struct
 from collections import defaultdict
 from collections.abc import Sequence
 from io import BytesIO
@@ -27,6 +28,7 @@ CHUNK_LIMIT = 2**20
 """rosbags closes the pending chunk after the message that takes it past this many bytes."""
 RECORD_HEAD = 31
 """Bytes of a message record before its data: opcode, length, channel, sequence, two times."""
+_RECORD_HEAD = struct.Struct('<BQHIQQ')
 _HEAD = np.dtype([('op', 'u1'), ('length', '<u8'), ('channel', '<u2'), ('sequence', '<u4'),
                   ('log_time', '<u8'), ('publish_time', '<u8')])
 
@@ -71,13 +73,7 @@ def row_records(channels: Sequence[int], times: np.ndarray, payloads: Sequence[n
 
 def single_record(channel: int, time_ns: int, data: bytes) -> bytes:
     """Return one message record, as McapWriter.write() builds it."""
-    head = np.zeros(1, dtype=_HEAD)
-    head['op'] = 0x05
-    head['length'] = 22 + len(data)
-    head['channel'] = channel
-    head['log_time'] = time_ns
-    head['publish_time'] = time_ns
-    return head.tobytes() + data
+    return _RECORD_HEAD.pack(0x05, 22 + len(data), channel, 0, time_ns, time_ns) + data
 
 
 def _u64(value: int) -> bytes:

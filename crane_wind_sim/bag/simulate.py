@@ -16,6 +16,7 @@ them one by one: the reference the batched loop is held to, byte for byte
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -239,6 +240,14 @@ def _warn_at(warn: Callable[[str], None] | None) -> Callable[[int, str], None]:
     return say
 
 
+def _tick(extra: tuple[int, int, str, int, bytes]) -> int:
+    return extra[0]
+
+
+def _tick_phase(extra: tuple[int, int, str, int, bytes]) -> tuple[int, int]:
+    return extra[0], extra[1]
+
+
 def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any], writer: BagWriter,
               duration_ns: int, period: int | None, marks: _Markers | None, progress: _Progress,
               warn: Callable[[str], None] | None) -> None:
@@ -317,13 +326,17 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
             snap = snapshot_of_row(int(times[k]), rows[where[k]])
             data = bytes(typestore.serialize_cdr(markers.marker_array(snap, marks.params), markers.TOPIC.msgtype))  # type: ignore[union-attr]
             extras.append((base + k, 2, marks.topic, snap.time_ns, data))  # type: ignore[union-attr]
-        extras.sort(key=lambda e: (e[0], e[1]))
-        here = [e for e in extras if e[0] < base + n]
-        del extras[:len(here)]
+        if marks is not None:
+            extras.sort(key=_tick_phase)  # the markers after the inputs of their tick and the ones before
+        split = bisect.bisect_left(extras, base + n, key=_tick)
+        here, extras[:split] = extras[:split], []
         # Row index of each extra: the chosen ticks before it (its own tick's outputs if after them).
         ticks_chosen = np.flatnonzero(chosen)
-        placed = [(int(np.searchsorted(ticks_chosen, e[0] - base, side='right' if e[1] == 2 else 'left')),
-                   e[2], e[3], e[4]) for e in here]
+        at = np.array([e[0] - base for e in here], dtype=np.int64)
+        after = np.array([e[1] == 2 for e in here], dtype=bool)
+        index = np.where(after, np.searchsorted(ticks_chosen, at, side='right'),
+                         np.searchsorted(ticks_chosen, at, side='left')).tolist()
+        placed = [(i, e[2], e[3], e[4]) for i, e in zip(index, here, strict=True)]
         payloads = [encoder.pack_rows(key, out_times, rows[out_rows]) for key in OUTPUTS]
         writer.write_rows(out_topics, out_times, payloads, placed)
         base += n
