@@ -2,7 +2,8 @@
 
     .venv/bin/python benchmarks/all.py [--quick]
 
-core_bench (the core's work-precision table beside scipy's solve_ivp), mujoco_bench (MuJoCo at
+core_bench (the core's work-precision table beside scipy's solve_ivp, tick by tick and in compiled
+blocks), simulate_bench (`crane-wind-sim simulate` end to end on a 400-s crane cycle), mujoco_bench (MuJoCo at
 equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
 node_bench (the node over DDS beside an empty rclpy node) and sweep_bench. --quick is passed to
 node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
@@ -23,8 +24,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--quick', action='store_true', help='shorter node runs')
     args = parser.parse_args()
-    runs = [['core_bench.py'], ['mujoco_bench.py'], ['node_bench.py', *(['--quick'] if args.quick else [])],
-            ['sweep_bench.py']]
+    runs = [['core_bench.py'], ['simulate_bench.py'], ['mujoco_bench.py'],
+            ['node_bench.py', *(['--quick'] if args.quick else [])], ['sweep_bench.py']]
     failed = 0
     for run in runs:
         print(f'\n=== {" ".join(run)} ===', flush=True)

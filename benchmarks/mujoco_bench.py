@@ -57,7 +57,17 @@ from crane_wind_sim.core import SimParams
 from crane_wind_sim.core.crane import boom_tip
 from crane_wind_sim.core.jit import jit
 from crane_wind_sim.offline import InputMessage
-from reference import TOLERANCES, Run, Scenario, best_of, load_scenario, max_distance, reference, trajectory
+from reference import (
+    TOLERANCES,
+    Run,
+    Scenario,
+    batched_trajectory,
+    best_of,
+    load_scenario,
+    max_distance,
+    reference,
+    trajectory,
+)
 
 ROPE_MASS = 1e-6
 """Mass of the rope capsule, kg (MuJoCo needs some; it moves the load by ~1e-8 m)."""
@@ -457,6 +467,9 @@ def main() -> None:
         print(f'the core is not within {args.target:g} m at any setting')
         return
     rtol, best, best_err = min(within, key=lambda c: c[1].wall)
+    values = dict(scenario.values, **{'integrator.rtol': rtol, 'integrator.atol': dict(TOLERANCES)[rtol]})
+    blocks = best_of(repeat, lambda: batched_trajectory(values, scenario.inputs, scenario.duration_ns),
+                     lambda r: r.wall)
 
     print()
     print(f'at {args.target:g} m: the largest MuJoCo step within it against the core\'s fastest setting '
@@ -465,6 +478,8 @@ def main() -> None:
           f'{"wall / core":>12} {"mj_step alone s":>16} {"alone / core":>13}')
     print(f'{"core DOPRI5, rtol " + format(rtol, ".0e"):37} {"tick":>10} {best.wall:8.3f} '
           f'{dur / best.wall:12.1f} {best_err:14.3e} {1.0:12.2f}')
+    print(f'{"core DOPRI5 in compiled blocks":37} {"tick":>10} {blocks.wall:8.3f} '
+          f'{dur / blocks.wall:12.1f} {max_distance(blocks.positions, ref_pos):14.3e} {blocks.wall / best.wall:12.2f}')
     for cfg, row in hits:
         alone = min(bench.bare(cfg.integrator, row.n, row.run.steps) for _ in range(repeat))
         step = f'{bench.dt / row.n * 1e3:.4g} ms'

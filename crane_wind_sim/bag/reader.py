@@ -223,6 +223,9 @@ def _merged(
             reader = stack.enter_context(_open(path))
             deserializers = _deserializers(path, reader, topics)
             sources.append(_bag_messages(path, reader, deserializers, raw=raw))
+        if len(sources) == 1:
+            yield from sources[0]
+            return
         # heapq.merge is stable: equal times keep bag order, then the order within the bag.
         yield from heapq.merge(*sources, key=attrgetter('time_ns'))
 
