@@ -81,25 +81,15 @@ def tip_reading_scale(tip_height: float, c: np.ndarray) -> float:
 @jit
 def piece_rhs(t: float, y: np.ndarray, args: np.ndarray) -> np.ndarray:
     """Return dy/dt at time t into a piece of constant joint accelerations (layout A_*)."""
-    q = np.empty(4)
-    qd = np.empty(4)
-    for j in range(4):
-        acc = args[A_QDD + j]
-        q[j] = args[A_Q + j] + args[A_QD + j] * t + 0.5 * acc * t * t
-        qd[j] = args[A_QD + j] + acc * t
-    tip, tip_v, tip_a = boom_tip(q, qd, args[A_QDD:A_QDD + 4], args[A_CRANE], args[A_CRANE + 1])
-    ends = np.empty(ENDS_SIZE)
-    for i in range(3):
-        ends[i] = tip[i]
-        ends[3 + i] = tip_v[i]
-        ends[6 + i] = tip_a[i]
-    ends[9] = q[3]
-    ends[10] = qd[3]
-    ends[11] = args[A_QDD + 3]
+    # Tuples rather than arrays: no allocation per evaluation (the same operations).
+    a0, a1, a2, a3 = args[A_QDD], args[A_QDD + 1], args[A_QDD + 2], args[A_QDD + 3]
+    q = (args[A_Q] + args[A_QD] * t + 0.5 * a0 * t * t, args[A_Q + 1] + args[A_QD + 1] * t + 0.5 * a1 * t * t,
+         args[A_Q + 2] + args[A_QD + 2] * t + 0.5 * a2 * t * t, args[A_Q + 3] + args[A_QD + 3] * t + 0.5 * a3 * t * t)
+    qd = (args[A_QD] + a0 * t, args[A_QD + 1] + a1 * t, args[A_QD + 2] + a2 * t, args[A_QD + 3] + a3 * t)
+    tip, tip_v, tip_a = boom_tip(q, qd, (a0, a1, a2, a3), args[A_CRANE], args[A_CRANE + 1])
+    ends = (tip[0], tip[1], tip[2], tip_v[0], tip_v[1], tip_v[2], tip_a[0], tip_a[1], tip_a[2], q[3], qd[3], a3)
     k = tip_reading_scale(tip[2], args) if args[A_TIP] != 0.0 else 1.0
-    wind = np.empty(3)
-    for i in range(3):
-        wind[i] = k * args[A_WIND + i]
+    wind = (k * args[A_WIND], k * args[A_WIND + 1], k * args[A_WIND + 2])
     return derivatives(y, args, ends, wind)[0]
 
 
@@ -603,7 +593,8 @@ class Simulation:
         """
         j = joint_index(joint)
         velocity = float(velocity)
-        _check_finite(f'{JOINT_NAMES[j]} velocity command', (velocity,))
+        if not math.isfinite(velocity):  # the text only when it is needed: this runs for every command
+            _check_finite(f'{JOINT_NAMES[j]} velocity command', (velocity,))
         vmax = self._params.crane.limits[j].max_velocity
         clamped = min(vmax, max(-vmax, velocity))
         self._commands[j] = _Command('velocity', clamped, self._time_ns)
@@ -618,7 +609,8 @@ class Simulation:
         """
         j = joint_index(joint)
         position = float(position)
-        _check_finite(f'{JOINT_NAMES[j]} position command', (position,))
+        if not math.isfinite(position):  # the text only when it is needed: this runs for every command
+            _check_finite(f'{JOINT_NAMES[j]} position command', (position,))
         lim = self._params.crane.limits[j]
         clamped = min(lim.max, max(lim.min, position))
         self._commands[j] = _Command('position', clamped, self._time_ns)
