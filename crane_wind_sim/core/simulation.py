@@ -456,6 +456,15 @@ def joint_index(joint: int | str) -> int:
     return joint
 
 
+def _stale(now_ns: int, since_ns: int, timeout: float) -> bool:
+    """Tell whether an input held since since_ns is stale at now_ns (timeout 0: never)."""
+    return timeout > 0.0 and (now_ns - since_ns) * 1e-9 > timeout
+
+
+STALE_MARGIN_NS = 1_000
+"""How long before its timeout an input is looked at again by plan_ticks (far above the rounding of the age)."""
+
+
 def _tip_anemometer(params: SimParams) -> bool:
     return params.aero.profile == 'power_law' and params.aero.anemometer_mount == 'boom_tip'
 
@@ -625,15 +634,9 @@ class Simulation:
             wind_stale = inputs.wind_timeout > 0.0
         else:
             wind_age = (self._time_ns - self._wind_time_ns) * 1e-9
-            wind_stale = inputs.wind_timeout > 0.0 and wind_age > inputs.wind_timeout
-        stale = []
-        for cmd in self._commands:
-            age = (self._time_ns - cmd.time_ns) * 1e-9
-            stale.append(
-                cmd.mode == 'velocity'
-                and inputs.command_timeout > 0.0
-                and age > inputs.command_timeout
-            )
+            wind_stale = _stale(self._time_ns, self._wind_time_ns, inputs.wind_timeout)
+        stale = [cmd.mode == 'velocity' and _stale(self._time_ns, cmd.time_ns, inputs.command_timeout)
+                 for cmd in self._commands]
         return InputStatus(
             wind_age, wind_stale, tuple(c.mode for c in self._commands), tuple(stale)
         )
@@ -704,13 +707,15 @@ class Simulation:
         """
         p = self._params
         dt_ns = p.integrator.dt_ns
-        status = self.input_status()
-        wind = self._wind_in_force(status)
         args = self._args()
-        args[A_WIND:A_WIND + 3] = wind
         if self._integrate is integrate:
-            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(status, args)
+            modes, values, wind, _ = self._held()
+            args[A_WIND:A_WIND + 3] = wind
+            y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(modes, values, args)
         else:
+            status = self.input_status()
+            wind = self._wind_in_force(status)
+            args[A_WIND:A_WIND + 3] = wind
             y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(status, args)
         # The divergence guard: a non-finite state, or more kinetic energy than possible.
         check_state(y, p.load.mass, self._model.inertia, self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
@@ -731,18 +736,42 @@ class Simulation:
         args[A_TIP] = float(self._tip_anemometer)
         return args
 
-    def _next_stale_ns(self, status: InputStatus) -> int | None:
-        """Return a time before which no held input goes stale (None: none will before a new input)."""
+    def _held(self) -> tuple[list[int], list[float], Vec3, int | None]:
+        """Return the joint commands and the wind in force now, and a time before which none goes stale.
+
+        The commands as compiled_tick takes them (modes HOLD, VELOCITY or POSITION, a stale
+        velocity command HOLD; values), the wind after the stale policy; input_status() in one
+        pass, with what plan_ticks needs to know when to look again (None: not before a new input).
+        """
         inputs = self._params.inputs
-        margin = 1_000  # ns, far above the rounding of age * 1e-9 > timeout
-        times = []
-        if inputs.wind_timeout > 0.0 and self._wind_time_ns is not None and not status.wind_stale:
-            times.append(self._wind_time_ns + math.floor(inputs.wind_timeout * 1e9) - margin)
-        if inputs.command_timeout > 0.0:
-            for cmd, stale in zip(self._commands, status.command_stale, strict=True):
-                if cmd.mode == 'velocity' and not stale:
-                    times.append(cmd.time_ns + math.floor(inputs.command_timeout * 1e9) - margin)
-        return min(times) if times else None
+        now = self._time_ns
+        timeout = inputs.command_timeout
+        recheck: int | None = None
+        modes: list[int] = []
+        values: list[float] = []
+        for cmd in self._commands:
+            mode = HOLD
+            if cmd.mode == 'position':
+                mode = POSITION
+            elif cmd.mode == 'velocity' and not _stale(now, cmd.time_ns, timeout):
+                mode = VELOCITY
+                if timeout > 0.0:
+                    at = cmd.time_ns + math.floor(timeout * 1e9) - STALE_MARGIN_NS
+                    recheck = at if recheck is None else min(recheck, at)
+            modes.append(mode)
+            values.append(cmd.value)
+        wind = self._wind
+        timeout = inputs.wind_timeout
+        if self._wind_time_ns is None:
+            wind_stale = timeout > 0.0
+        else:
+            wind_stale = _stale(now, self._wind_time_ns, timeout)
+            if timeout > 0.0 and not wind_stale:
+                at = self._wind_time_ns + math.floor(timeout * 1e9) - STALE_MARGIN_NS
+                recheck = at if recheck is None else min(recheck, at)
+        if wind_stale and inputs.wind_stale_policy == 'zero':
+            wind = (0.0, 0.0, 0.0)
+        return modes, values, wind, recheck
 
     def plan_ticks(self, n: int, before_tick: Callable[[int], object] | None = None) -> HeldInputs:
         """Return the inputs in force over the next n ticks, applying tick k's inputs first.
@@ -772,10 +801,9 @@ class Simulation:
                 if row is None or seen != self._inputs_set or (recheck is not None and t >= recheck):
                     if row is not None:
                         modes[first:k], values[first:k], winds[first:k] = row
-                    status = self.input_status()
-                    row = (*self._command_arrays(status), self._wind_in_force(status))
+                    held_modes, held_values, held_wind, recheck = self._held()
+                    row = (np.array(held_modes), np.array(held_values), held_wind)
                     seen = self._inputs_set
-                    recheck = self._next_stale_ns(status)
                     first = k
             if row is not None:
                 modes[first:n], values[first:n], winds[first:n] = row
@@ -858,24 +886,11 @@ class Simulation:
         )
         return out
 
-    def _command_arrays(self, status: InputStatus) -> tuple[np.ndarray, np.ndarray]:
-        modes = np.empty(len(JOINT_NAMES), dtype=np.int64)
-        values = np.empty(len(JOINT_NAMES))
-        for j, cmd in enumerate(self._commands):
-            if cmd.mode == 'position':
-                modes[j] = POSITION
-            elif cmd.mode == 'velocity' and not status.command_stale[j]:
-                modes[j] = VELOCITY
-            else:
-                modes[j] = HOLD
-            values[j] = cmd.value
-        return modes, values
-
-    def _tick_compiled(self, status: InputStatus, args: np.ndarray) -> tuple:
+    def _tick_compiled(self, modes: list[int], values: list[float], args: np.ndarray) -> tuple:
         integ = self._params.integrator
-        modes, values = self._command_arrays(status)
         y, q, qd, acc, h, pieces, accepted, rejected, evals, code, t_at, h_at, err = compiled_tick(
-            self._y, np.array(self._q), np.array(self._qd), modes, values, self._limits, args,
+            self._y, np.array(self._q), np.array(self._qd), np.array(modes, dtype=np.int64), np.array(values),
+            self._limits, args,
             integ.dt_ns * 1e-9, 0.0 if self._h is None else self._h, integ.rtol, integ.atol,
             integ.max_steps_per_tick,
         )
