@@ -272,6 +272,8 @@ def _apply_joint_state(sim: Simulation, msg: Any) -> list[str]:
     if len(set(names)) != len(names):
         text = f'joint_commands names a joint twice: {names!r}'
         raise InputError(text)
+    if not pos and vel and all(map(math.isfinite, vel)):  # velocities only, all given: what a controller sends
+        return [w for name, v in zip(names, vel) for w in _command(sim, name, 'velocity', v)]
     plan: list[tuple[str, str, float]] = []
     for i, name in enumerate(names):
         p = pos[i] if pos else math.nan

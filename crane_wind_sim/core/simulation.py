@@ -438,6 +438,9 @@ class _Command:
     time_ns: int = 0
 
 
+_JOINT_INDEX = {name: j for j, name in enumerate(JOINT_NAMES)}
+
+
 def joint_index(joint: int | str) -> int:
     """Return the index of a joint given by name or index.
 
@@ -445,11 +448,11 @@ def joint_index(joint: int | str) -> int:
         InputError: The joint is unknown.
     """
     if isinstance(joint, str):
-        try:
-            return JOINT_NAMES.index(joint)
-        except ValueError:
+        j = _JOINT_INDEX.get(joint)
+        if j is None:
             msg = f'unknown joint {joint!r} (known: {", ".join(JOINT_NAMES)})'
-            raise InputError(msg) from None
+            raise InputError(msg)
+        return j
     if not 0 <= joint < len(JOINT_NAMES):
         msg = f'joint index {joint} out of range 0..{len(JOINT_NAMES) - 1}'
         raise InputError(msg)
@@ -528,6 +531,7 @@ class Simulation:
         self._limits = np.array(
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits]
         )
+        self._max_velocity = [lim.max_velocity for lim in params.crane.limits]
 
     def reset(self) -> None:
         """Return to the initial state at time 0, with no inputs held."""
@@ -604,7 +608,7 @@ class Simulation:
         velocity = float(velocity)
         if not math.isfinite(velocity):  # the text only when it is needed: this runs for every command
             _check_finite(f'{JOINT_NAMES[j]} velocity command', (velocity,))
-        vmax = self._params.crane.limits[j].max_velocity
+        vmax = self._max_velocity[j]
         clamped = min(vmax, max(-vmax, velocity))
         self._commands[j] = _Command('velocity', clamped, self._time_ns)
         self._inputs_set += 1
