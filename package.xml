@@ -22,6 +22,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <!-- rosbags (bag I/O) has no rosdep key: it is installed from pip, see requirements.txt. -->
 
   <test_depend>python3-pytest</test_depend>
