@@ -3,9 +3,9 @@
     .venv/bin/python benchmarks/core_bench.py [--rate 100] [--duration 40]
 
 For each tolerance setting: wall time and real-time factor tick by tick (Simulation.advance, as the
-node steps) and in compiled blocks (offline.batches, as simulate and sweeps run; best of 3, and
-whether its trajectory is the per-tick one bit for bit), and the largest centre-of-mass distance
-from a reference run of the same model and inputs integrated by scipy's DOP853 at rtol 1e-12.
+node steps) and in compiled blocks (offline.batches, as simulate and sweeps run; best of 5, wall
+and CPU, and whether its trajectory is the per-tick one bit for bit), and the largest
+centre-of-mass distance from a reference run of the same model and inputs integrated by scipy's DOP853 at rtol 1e-12.
 Then the same right-hand side integrated by scipy.integrate.solve_ivp (RK45, DOP853) piece by
 piece, at the loosest tolerance of a sweep that keeps the centre of mass within 0.1 mm, beside
 the core's fastest setting within 0.1 mm. MuJoCo at equal accuracy: benchmarks/mujoco_bench.py.
@@ -48,27 +48,33 @@ def main() -> None:
     ref = reference(scenario)
     print(f'paper-crane-cycle, {args.duration:g} s at {args.rate:g} Hz; reference DOP853 rtol 1e-12: {ref.wall:.1f} s wall')
     print(f'{"rtol":>8} {"atol":>8} {"wall s":>8} {"x real time":>12} {"batched s":>10} {"x batched":>10} '
-          f'{"same bits":>9} {"evals/tick":>11} {"max CoM err m":>14}')
+          f'{"x (CPU)":>8} {"same bits":>9} {"evals/tick":>11} {"max CoM err m":>14}')
     best = None
     best_batched = None
+    best_cpu = None
     for rtol, atol in TOLERANCES:
         values = dict(base, **{'integrator.rtol': rtol, 'integrator.atol': atol})
         result = trajectory(values, inputs, duration_ns)
-        batched = min((batched_trajectory(values, inputs, duration_ns) for _ in range(3)), key=lambda r: r.wall)
+        runs = [batched_trajectory(values, inputs, duration_ns) for _ in range(5)]
+        batched = min(runs, key=lambda r: r.wall)
+        cpu = min(r.cpu for r in runs)
         same = np.array_equal(batched.positions, result.positions)
         err = max_distance(result.positions, ref.positions)
         ticks = len(result.positions)
         print(f'{rtol:8.0e} {atol:8.0e} {result.wall:8.3f} {args.duration / result.wall:12.1f} '
-              f'{batched.wall:10.4f} {args.duration / batched.wall:10.1f} {"yes" if same else "NO":>9} '
+              f'{batched.wall:10.4f} {args.duration / batched.wall:10.1f} {args.duration / cpu:8.0f} '
+              f'{"yes" if same else "NO":>9} '
               f'{result.evaluations / ticks:11.1f} {err:14.3e}')
         if err <= ACCURACY and (best is None or result.wall < best):
             best = result.wall
         if err <= ACCURACY and (best_batched is None or batched.wall < best_batched):
             best_batched = batched.wall
-    if best is not None and best_batched is not None:
+        if err <= ACCURACY and (best_cpu is None or cpu < best_cpu):
+            best_cpu = cpu
+    if best is not None and best_batched is not None and best_cpu is not None:
         print(f'fastest within {ACCURACY * 1e3:g} mm: {args.duration / best:.0f}x tick by tick '
-              f'(anchor {ANCHOR_PER_TICK} before issue 15), {args.duration / best_batched:.0f}x in compiled blocks '
-              f'(>= {TARGET:g}x wanted)')
+              f'(anchor {ANCHOR_PER_TICK} before issue 15), {args.duration / best_batched:.0f}x in compiled blocks, '
+              f'{args.duration / best_cpu:.0f}x of CPU time (>= {TARGET:g}x wanted)')
     if best is None:
         print('no setting of the core within 0.1 mm')
         return

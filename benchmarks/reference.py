@@ -46,6 +46,8 @@ class Run(NamedTuple):
     """Right-hand-side evaluations."""
     snapshots: list[Snapshot]
     """One per tick if asked for (the reference), else empty."""
+    cpu: float = float('nan')
+    """CPU time of the loop, s (batched_trajectory; a shared machine moves it less than the wall time)."""
 
 
 def load_scenario(name: str = 'paper-crane-cycle', *, rate: float, duration: float) -> Scenario:
@@ -107,11 +109,11 @@ def batched_trajectory(values: dict[str, Any], inputs: Sequence[InputMessage], d
     sim = Simulation(config.to_sim_params(values))
     rows: list[np.ndarray] = []
     evals = 0
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface']):
         rows.append(batch.states[:, 0:3])
         evals += batch.evaluations
-    return Run(time.perf_counter() - start, np.vstack(rows), evals, [])
+    return Run(time.perf_counter() - start, np.vstack(rows), evals, [], time.process_time() - cpu)
 
 
 def reference(scenario: Scenario) -> Run:
