@@ -21,6 +21,7 @@ this process on every output (raw CDR, counted only):
 from __future__ import annotations
 
 import argparse
+import itertools
 import math
 import os
 import signal
@@ -44,10 +45,11 @@ sys.path.insert(0, str(ROOT))
 
 from crane_wind_sim import interface  # noqa: E402
 from crane_wind_sim.ros.convert import message_class  # noqa: E402
+from crane_wind_sim.ros.launch import domain_ids  # noqa: E402
 
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
-_domain = iter(range(150, 200))
+_domain = itertools.cycle(domain_ids())  # CRANE_SIM_DOMAIN_IDS, as the tests: runs on one machine keep apart
 
 
 def machine_gaps(seconds: float) -> tuple[int, float]:

@@ -15,13 +15,14 @@ from .params import (
     RopeParams,
     SimParams,
 )
-from .simulation import InputStatus, Simulation, Snapshot, TickStats
+from .simulation import HeldInputs, InputStatus, Simulation, Snapshot, TickBatch, TickStats
 
 __all__ = [
     'JOINT_NAMES',
     'AeroParams',
     'CraneParams',
     'DivergenceError',
+    'HeldInputs',
     'InitialParams',
     'InputError',
     'InputParams',
@@ -35,5 +36,6 @@ __all__ = [
     'SimParams',
     'Simulation',
     'Snapshot',
+    'TickBatch',
     'TickStats',
 ]
