@@ -25,6 +25,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-pil</exec_depend>
   <exec_depend>python3-numba</exec_depend>
+  <exec_depend>python3-lz4</exec_depend>
   <!-- rosbags (bag I/O), foxglove-sdk (crane-wind-sim view), gymnasium (envs/) and pythonfmu (fmu/) have
        no rosdep key: they are installed from pip, see requirements.txt. -->
 

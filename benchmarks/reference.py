@@ -14,10 +14,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from crane_wind_sim import config
-from crane_wind_sim.cli import _read_inputs
+from crane_wind_sim.bag.simulate import read_inputs
 from crane_wind_sim.core import Simulation, Snapshot
 from crane_wind_sim.core.stepper import Integrator, StepStats
-from crane_wind_sim.offline import InputMessage, ticks
+from crane_wind_sim.offline import InputMessage, batches, ticks
 from crane_wind_sim.scenarios import SCENARIOS
 
 T = TypeVar('T')
@@ -46,13 +46,15 @@ class Run(NamedTuple):
     """Right-hand-side evaluations."""
     snapshots: list[Snapshot]
     """One per tick if asked for (the reference), else empty."""
+    cpu: float = float('nan')
+    """CPU time of the loop, s (batched_trajectory; a shared machine moves it less than the wall time)."""
 
 
 def load_scenario(name: str = 'paper-crane-cycle', *, rate: float, duration: float) -> Scenario:
     """Return a built-in scenario's parameters and input messages at a tick rate, for duration s."""
     scenario = SCENARIOS[name]
     values = config.resolve([scenario.param_path()], [f'rate_hz:={rate!r}'])
-    return Scenario(values, _read_inputs([scenario.inputs_path()]), round(duration * 1e9))
+    return Scenario(values, read_inputs([scenario.inputs_path()]), round(duration * 1e9))
 
 
 def scipy_integrator(method: str, rtol: float, atol: float) -> Integrator:
@@ -100,6 +102,18 @@ def trajectory(
         if snapshots:
             kept.append(sim.snapshot())
     return Run(time.perf_counter() - start, np.array(rows), evals, kept)
+
+
+def batched_trajectory(values: dict[str, Any], inputs: Sequence[InputMessage], duration_ns: int) -> Run:
+    """Run the core on the inputs for duration_ns in compiled blocks (offline.batches); time the loop."""
+    sim = Simulation(config.to_sim_params(values))
+    rows: list[np.ndarray] = []
+    evals = 0
+    start, cpu = time.perf_counter(), time.process_time()
+    for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface']):
+        rows.append(batch.states[:, 0:3])
+        evals += batch.evaluations
+    return Run(time.perf_counter() - start, np.vstack(rows), evals, [], time.process_time() - cpu)
 
 
 def reference(scenario: Scenario) -> Run:

@@ -11,6 +11,7 @@
     ├── LaunchError           a process did not start or behave, or no domain id is free
     │   └── LaunchTimeout     something a launcher waited for did not happen in time
     ├── CliError              a problem of the command line, reported on one line
+    ├── SimulateError         the options of an offline run do not describe a run
     ├── AnimationError        an animation cannot be written (its format, or no ffmpeg)
     ├── FmuError              the FMU cannot be built
     └── ViewError             the live view cannot serve (a bad option, a taken port)
@@ -35,6 +36,7 @@ __all__ = [
     'LaunchError',
     'LaunchTimeout',
     'ParameterError',
+    'SimulateError',
     'SpecError',
     'SweepError',
     'ViewError',
@@ -84,6 +86,10 @@ class LaunchTimeout(LaunchError, TimeoutError):
 
 class CliError(CraneSimError):
     """A problem to report on one line, with a non-zero exit."""
+
+
+class SimulateError(CraneSimError):
+    """The options of an offline run do not describe a run (the text names the option)."""
 
 
 class AnimationError(CraneSimError):

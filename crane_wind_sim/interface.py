@@ -319,6 +319,8 @@ def deserialize(data: bytes, msgtype: str) -> Any:
 
 
 def _finite_list(values: Any) -> list[float]:
+    if isinstance(values, np.ndarray) and values.dtype == np.float64:
+        return values.tolist()  # type: ignore[no-any-return]  # the same floats, at a fraction of the cost
     return [float(v) for v in values]
 
 
@@ -403,6 +405,8 @@ def _apply_joint_state(sim: Simulation, msg: Any) -> list[str]:
     if len(set(names)) != len(names):
         text = f'joint_commands names a joint twice: {names!r}'
         raise InputError(text)
+    if not pos and vel and all(map(math.isfinite, vel)):  # velocities only, all given: what a controller sends
+        return [w for name, v in zip(names, vel) for w in _command(sim, name, 'velocity', v)]
     plan: list[tuple[str, str, float]] = []
     for i, name in enumerate(names):
         p = pos[i] if pos else math.nan

@@ -4,14 +4,36 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config, frames
-from crane_wind_sim.cdr import OutputEncoder, TfEncoder
+from crane_wind_sim.cdr import InputEncoder, OutputEncoder, TfEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
-from crane_wind_sim.interface import OUTPUTS, body_velocity, deserialize, output_messages, serialize
+from crane_wind_sim.core.simulation import (
+    S_ANGULAR,
+    S_AREA,
+    S_BODY_VELOCITY,
+    S_BRYANT,
+    S_CONSTRAINT,
+    S_HOOK,
+    S_JOINT_POSITIONS,
+    S_JOINT_VELOCITIES,
+    S_ORIENTATION,
+    S_POSITION,
+    S_ROPE_FORCE,
+    S_SLACK,
+    S_TENSION,
+    S_TIP,
+    S_VELOCITY,
+    S_WIND,
+    S_WIND_FORCE,
+    SNAPSHOT_SIZE,
+    snapshot_of_row,
+)
+from crane_wind_sim.interface import OUTPUTS, TYPESTORE, body_velocity, deserialize, output_messages, serialize
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -165,3 +187,58 @@ def test_tf_encoder_refuses_a_wrong_number_of_transforms() -> None:
     """A transform too few is a ValueError naming both counts, not a short message."""
     with pytest.raises(ValueError, match='1 transforms for 2 frames'):
         TfEncoder((('world', 'a'), ('world', 'b'))).encode(0, [(0.0,) * 7])
+
+
+def _row(snap: Snapshot) -> np.ndarray:
+    """Return the snapshot row (Simulation.snapshots' layout) of a snapshot."""
+    row = np.zeros(SNAPSHOT_SIZE)
+    for start, values in ((S_POSITION, snap.position), (S_ORIENTATION, snap.orientation), (S_VELOCITY, snap.velocity),
+                          (S_ANGULAR, snap.angular_velocity), (S_BRYANT, snap.bryant_angles),
+                          (S_TENSION, (snap.tension,)), (S_ROPE_FORCE, snap.rope_force), (S_HOOK, snap.hook),
+                          (S_TIP, snap.boom_tip), (S_WIND, snap.wind), (S_WIND_FORCE, snap.wind_force),
+                          (S_AREA, (snap.effective_area,)), (S_JOINT_POSITIONS, snap.joint_positions),
+                          (S_JOINT_VELOCITIES, snap.joint_velocities), (S_CONSTRAINT, (snap.constraint_error,)),
+                          (S_SLACK, (float(snap.slack),)), (S_BODY_VELOCITY, body_velocity(snap))):
+        row[start:start + len(values)] = values
+    return row
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(snapshots, min_size=1, max_size=5), ascii_frames, ascii_frames)
+def test_packed_rows_are_the_encoder_s_bytes(snaps, frame_id, load_frame_id) -> None:
+    """pack_rows over many snapshots gives, row by row, encode()'s bytes (and so rosbags')."""
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
+    rows = np.array([_row(s) for s in snaps])
+    times = np.array([s.time_ns for s in snaps], dtype=np.int64)
+    assert all(snapshot_of_row(s.time_ns, r) == s for s, r in zip(snaps, rows))
+    for key in OUTPUTS:
+        packed = encoder.pack_rows(key, times, rows)
+        assert [p.tobytes() for p in packed] == [encoder.encode(s, key) for s in snaps], key
+
+
+_T = TYPESTORE.types
+stamps = st.builds(_T['builtin_interfaces/msg/Time'], sec=st.integers(-2**31, 2**31 - 1),
+                   nanosec=st.integers(0, 2**32 - 1))
+headers = st.builds(_T['std_msgs/msg/Header'], stamp=stamps, frame_id=st.text(max_size=10))
+arrays = st.lists(finite, max_size=5).map(lambda v: np.array(v, dtype=np.float64))
+input_messages = st.one_of(
+    st.tuples(st.just('wind_speed'), st.builds(_T['std_msgs/msg/Float64'], data=finite)),
+    st.tuples(st.just('wind_velocity'), st.builds(
+        _T['geometry_msgs/msg/Vector3Stamped'], header=headers,
+        vector=st.builds(_T['geometry_msgs/msg/Vector3'], x=finite, y=finite, z=finite))),
+    st.tuples(st.just('joint_commands'), st.builds(
+        _T['sensor_msgs/msg/JointState'], header=headers, name=st.lists(st.text(max_size=9), max_size=5),
+        position=arrays, velocity=arrays, effort=arrays)),
+    st.tuples(st.just('commands'), st.builds(
+        _T['std_msgs/msg/Float64MultiArray'], layout=st.just(_T['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)),
+        data=arrays)),
+)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(input_messages, min_size=1, max_size=4))
+def test_input_encoder_matches_rosbags(messages) -> None:
+    """Any wind, wind vector, joint command (names, empty or full arrays, any frame) packs as rosbags serialises."""
+    encoder = InputEncoder()
+    for key, msg in messages + messages:  # the second time from the cached layouts
+        assert encoder.encode(key, msg) == serialize(msg), key

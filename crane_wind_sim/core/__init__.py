@@ -15,7 +15,7 @@ from .params import (
     RopeParams,
     SimParams,
 )
-from .simulation import Applied, InputStatus, Simulation, Snapshot, TickStats
+from .simulation import Applied, HeldInputs, InputStatus, Simulation, Snapshot, TickBatch, TickStats
 
 __all__ = [
     'JOINT_NAMES',
@@ -23,6 +23,7 @@ __all__ = [
     'Applied',
     'CraneParams',
     'DivergenceError',
+    'HeldInputs',
     'InitialParams',
     'InputError',
     'InputParams',
@@ -36,5 +37,6 @@ __all__ = [
     'SimParams',
     'Simulation',
     'Snapshot',
+    'TickBatch',
     'TickStats',
 ]

@@ -6,12 +6,14 @@ Time is kept in integer nanoseconds of sim time, so that tick n is at exactly n 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 
 from .actuator import (
+    HOLD,
     MAX_SEGMENTS,
     POSITION,
     VELOCITY,
@@ -79,26 +81,16 @@ def tip_reading_scale(tip_height: float, c: np.ndarray) -> float:
 @jit
 def piece_rhs(t: float, y: np.ndarray, args: np.ndarray) -> np.ndarray:
     """Return dy/dt at time t into a piece of constant joint accelerations (layout A_*)."""
-    q = np.empty(4)
-    qd = np.empty(4)
-    for j in range(4):
-        acc = args[A_QDD + j]
-        q[j] = args[A_Q + j] + args[A_QD + j] * t + 0.5 * acc * t * t
-        qd[j] = args[A_QD + j] + acc * t
-    tip, tip_v, tip_a = boom_tip(q, qd, args[A_QDD:A_QDD + 4], args[A_CRANE], args[A_CRANE + 1])
-    ends = np.empty(ENDS_SIZE)
-    for i in range(3):
-        ends[i] = tip[i]
-        ends[3 + i] = tip_v[i]
-        ends[6 + i] = tip_a[i]
-    ends[9] = q[3]
-    ends[10] = qd[3]
-    ends[11] = args[A_QDD + 3]
+    # Tuples rather than arrays: no allocation per evaluation (the same operations).
+    a0, a1, a2, a3 = args[A_QDD], args[A_QDD + 1], args[A_QDD + 2], args[A_QDD + 3]
+    q = (args[A_Q] + args[A_QD] * t + 0.5 * a0 * t * t, args[A_Q + 1] + args[A_QD + 1] * t + 0.5 * a1 * t * t,
+         args[A_Q + 2] + args[A_QD + 2] * t + 0.5 * a2 * t * t, args[A_Q + 3] + args[A_QD + 3] * t + 0.5 * a3 * t * t)
+    qd = (args[A_QD] + a0 * t, args[A_QD + 1] + a1 * t, args[A_QD + 2] + a2 * t, args[A_QD + 3] + a3 * t)
+    tip, tip_v, tip_a = boom_tip(q, qd, (a0, a1, a2, a3), args[A_CRANE], args[A_CRANE + 1])
+    ends = (tip[0], tip[1], tip[2], tip_v[0], tip_v[1], tip_v[2], tip_a[0], tip_a[1], tip_a[2], q[3], qd[3], a3)
     k = tip_reading_scale(tip[2], args) if args[A_TIP] != 0.0 else 1.0
-    wind = np.empty(3)
-    for i in range(3):
-        wind[i] = k * args[A_WIND + i]
-    return derivatives(y, args, ends, wind)[0]
+    wind = (k * args[A_WIND], k * args[A_WIND + 1], k * args[A_WIND + 2])
+    return derivatives(y, args, ends, wind)[0]  # type: ignore[arg-type]  # the compiled kernel takes tuples
 
 
 _integrate_piece = make_integrator(piece_rhs)
@@ -179,6 +171,207 @@ def compiled_tick(
     ends[11] = a[3]
     y = project(y, args, ends)
     return y, x, v, a, h, pieces, accepted, rejected, evals, 0, dt, 0.0, 0.0
+
+
+DIVERGED = -1
+"""run_ticks status: the state went non-finite or passed the energy bound (check_state says which)."""
+
+
+@jit
+def _state_ok(y: np.ndarray, mass: float, jx: float, jy: float, jz: float, bound: float) -> bool:
+    """Return whether divergence.check_state would accept y (the same arithmetic, without the message)."""
+    for i in range(y.size):
+        if not math.isfinite(y[i]):
+            return False
+    energy = 0.5 * (
+        mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
+        + jx * y[10] * y[10] + jy * y[11] * y[11] + jz * y[12] * y[12]
+    )
+    return not energy > bound
+
+
+@jit
+def run_ticks(
+    y: np.ndarray, q: np.ndarray, qd: np.ndarray, h: float, modes: np.ndarray, values: np.ndarray,
+    winds: np.ndarray, limits: np.ndarray, args: np.ndarray, dt: float, rtol: float, atol: float,
+    max_steps: int, mass: float, jx: float, jy: float, jz: float, bound: float,
+    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray,
+) -> tuple:
+    """Advance winds.shape[0] ticks in one compiled call: compiled_tick and the divergence guard per tick.
+
+    Tick k holds modes[k], values[k] (as compiled_tick takes them) and the wind winds[k] in force;
+    its end state goes into ys[k], qs[k], qds[k], accs[k]. Stops at the first failing tick.
+
+    Returns:
+        (ticks done, status, t, h, error ratio, next step, the failing state, pieces, accepted,
+        rejected and evaluations of the last tick, evaluations in all): status 0, a stepper
+        status (t, h, error ratio say where) or DIVERGED.
+    """
+    n = winds.shape[0]
+    total = 0
+    pieces = accepted = rejected = evals = 0
+    for k in range(n):
+        for i in range(3):
+            args[A_WIND + i] = winds[k, i]
+        y_new, x, v, a, h_new, pieces, accepted, rejected, evals, status, t_at, h_at, err = compiled_tick(
+            y, q, qd, modes[k], values[k], limits, args, dt, h, rtol, atol, max_steps)
+        total += evals
+        if status != 0:
+            return k, status, t_at, h_at, err, h, y_new, pieces, accepted, rejected, evals, total
+        if not _state_ok(y_new, mass, jx, jy, jz, bound):
+            return k, DIVERGED, 0.0, 0.0, 0.0, h, y_new, pieces, accepted, rejected, evals, total
+        ys[k] = y_new
+        qs[k] = x
+        qds[k] = v
+        accs[k] = a
+        y, q, qd, h = y_new, x, v, h_new
+    return n, 0, 0.0, 0.0, 0.0, h, y, pieces, accepted, rejected, evals, total
+
+
+# Layout of a snapshot row (snapshot_rows): Snapshot's fields as floats, and the odometry's twist.
+S_POSITION, S_ORIENTATION, S_VELOCITY, S_ANGULAR, S_BRYANT = 0, 3, 7, 10, 13
+S_TENSION, S_ROPE_FORCE, S_HOOK, S_TIP, S_WIND, S_WIND_FORCE, S_AREA = 16, 17, 20, 23, 26, 29, 32
+S_JOINT_POSITIONS, S_JOINT_VELOCITIES, S_CONSTRAINT, S_SLACK, S_BODY_VELOCITY = 33, 37, 41, 42, 43
+SNAPSHOT_SIZE = 46
+
+
+@jit
+def _bryant(r: tuple) -> tuple:
+    """rotation.matrix_to_bryant, compiled (the same operations)."""
+    s = max(-1.0, min(1.0, r[0][2]))
+    theta = math.asin(s)
+    if abs(s) < 1.0 - 1e-12:
+        psi = math.atan2(-r[1][2], r[2][2])
+        phi = math.atan2(-r[0][1], r[0][0])
+    else:
+        psi = math.atan2(r[2][1], r[1][1])
+        phi = 0.0
+    return psi, theta, phi
+
+
+@jit
+def snapshot_rows(
+    ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray, winds: np.ndarray,
+    consts: np.ndarray, pivot_radius: float, pivot_height: float, tip_anemometer: bool, rigid: bool,
+    out: np.ndarray,
+) -> None:
+    """Fill out[k] (layout S_*) with what Simulation.snapshot() shows after tick k (the same operations)."""
+    for k in range(ys.shape[0]):
+        y = ys[k]
+        q = np.empty(4)
+        qd = np.empty(4)
+        acc = np.empty(4)
+        for j in range(4):
+            # Simulation._ends at tau = 0, written out as it is there.
+            q[j] = qs[k, j] + qds[k, j] * 0.0 + 0.5 * accs[k, j] * 0.0 * 0.0
+            qd[j] = qds[k, j] + accs[k, j] * 0.0
+            acc[j] = accs[k, j]
+        tip, tip_v, tip_a = boom_tip(q, qd, acc, pivot_radius, pivot_height)
+        ends = np.empty(ENDS_SIZE)
+        for i in range(3):
+            ends[i] = tip[i]
+            ends[3 + i] = tip_v[i]
+            ends[6 + i] = tip_a[i]
+        ends[9] = q[3]
+        ends[10] = qd[3]
+        ends[11] = acc[3]
+        wind = np.empty(3)
+        if tip_anemometer:
+            scale = tip_reading_scale(tip[2], consts)
+            for i in range(3):
+                wind[i] = scale * winds[k, i]
+        else:
+            for i in range(3):
+                wind[i] = winds[k, i]
+        _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
+        row = out[k]
+        for i in range(3):
+            row[S_POSITION + i] = y[i]
+            row[S_VELOCITY + i] = y[3 + i]
+            row[S_ANGULAR + i] = y[10 + i]
+            row[S_ROPE_FORCE + i] = -tension * u[i]
+            row[S_HOOK + i] = tip[i] + dist * u[i]
+            row[S_TIP + i] = tip[i]
+            row[S_WIND + i] = air[i]
+            row[S_WIND_FORCE + i] = force[i]
+        for i in range(4):
+            row[S_ORIENTATION + i] = y[6 + i]
+            row[S_JOINT_POSITIONS + i] = qs[k, i]
+            row[S_JOINT_VELOCITIES + i] = qds[k, i]
+        r = quat_to_matrix((y[6], y[7], y[8], y[9]))
+        psi, theta, phi = _bryant(r)
+        row[S_BRYANT] = psi
+        row[S_BRYANT + 1] = theta
+        row[S_BRYANT + 2] = phi
+        row[S_TENSION] = tension
+        row[S_AREA] = area
+        row[S_CONSTRAINT] = dist - ends[9]
+        slack = tension < 0.0 if rigid else dist <= ends[9]
+        row[S_SLACK] = 1.0 if slack else 0.0
+        v0, v1, v2 = y[3], y[4], y[5]
+        # interface.body_velocity: R^T v.
+        row[S_BODY_VELOCITY] = r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2
+        row[S_BODY_VELOCITY + 1] = r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2
+        row[S_BODY_VELOCITY + 2] = r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2
+
+
+def snapshot_of_row(time_ns: int, row: np.ndarray) -> Snapshot:
+    """Return the Snapshot of a snapshot row (snapshot_rows) at time_ns."""
+    v = row.tolist()
+    return Snapshot(
+        time_ns=time_ns,
+        position=(v[0], v[1], v[2]),
+        orientation=(v[3], v[4], v[5], v[6]),
+        velocity=(v[7], v[8], v[9]),
+        angular_velocity=(v[10], v[11], v[12]),
+        bryant_angles=(v[13], v[14], v[15]),
+        tension=v[16],
+        rope_force=(v[17], v[18], v[19]),
+        hook=(v[20], v[21], v[22]),
+        boom_tip=(v[23], v[24], v[25]),
+        wind=(v[26], v[27], v[28]),
+        wind_force=(v[29], v[30], v[31]),
+        effective_area=v[32],
+        joint_positions=(v[33], v[34], v[35], v[36]),
+        joint_velocities=(v[37], v[38], v[39], v[40]),
+        constraint_error=v[41],
+        slack=v[42] != 0.0,
+    )
+
+
+class TickBatch(NamedTuple):
+    """What Simulation.advance_ticks did: the state after each tick and what was in force over it."""
+
+    start_ns: int
+    """Sim time before the first tick, ns; tick k ends at start_ns + (k + 1) * dt_ns."""
+    dt_ns: int
+    states: np.ndarray
+    """(n, 13): the load's state after each tick."""
+    joint_positions: np.ndarray
+    """(n, 4) after each tick."""
+    joint_velocities: np.ndarray
+    """(n, 4) after each tick."""
+    joint_accelerations: np.ndarray
+    """(n, 4): the last piece's accelerations of each tick."""
+    winds: np.ndarray
+    """(n, 3): the wind in force over each tick (at the anemometer, before a profile)."""
+    evaluations: int
+    """Right-hand-side evaluations in all."""
+
+    def times_ns(self) -> np.ndarray:
+        """Return the sim time after each tick, ns (int64)."""
+        return self.start_ns + self.dt_ns * np.arange(1, self.states.shape[0] + 1, dtype=np.int64)
+
+
+class HeldInputs(NamedTuple):
+    """The inputs in force over each of n ticks, as compiled_tick takes them."""
+
+    modes: np.ndarray
+    """(n, 4) int64: HOLD, VELOCITY or POSITION per joint (a stale velocity command is HOLD)."""
+    values: np.ndarray
+    """(n, 4): commanded velocity or target per joint, clamped to the limits."""
+    winds: np.ndarray
+    """(n, 3): the wind in force at the anemometer, world frame, m/s (after the stale policy)."""
 
 
 class Snapshot(NamedTuple):
@@ -299,6 +492,9 @@ class _Command:
     time_ns: int = 0
 
 
+_JOINT_INDEX = {name: j for j, name in enumerate(JOINT_NAMES)}
+
+
 def joint_index(joint: int | str) -> int:
     """Return the index of a joint given by name or index.
 
@@ -306,15 +502,27 @@ def joint_index(joint: int | str) -> int:
         InputError: The joint is unknown.
     """
     if isinstance(joint, str):
-        try:
-            return JOINT_NAMES.index(joint)
-        except ValueError:
+        j = _JOINT_INDEX.get(joint)
+        if j is None:
             msg = f'unknown joint {joint!r} (known: {", ".join(JOINT_NAMES)})'
-            raise InputError(msg) from None
+            raise InputError(msg)
+        return j
     if not 0 <= joint < len(JOINT_NAMES):
         msg = f'joint index {joint} out of range 0..{len(JOINT_NAMES) - 1}'
         raise InputError(msg)
     return joint
+
+
+def _stale(now_ns: int, since_ns: int, timeout: float) -> bool:
+    """Tell whether an input held since since_ns is stale at now_ns (timeout 0: never).
+
+    Ages are compared in integer ns: an input exactly timeout old is not yet stale.
+    """
+    return timeout > 0.0 and now_ns - since_ns > round(timeout * 1e9)
+
+
+STALE_MARGIN_NS = 1_000
+"""How long before its timeout an input is looked at again by plan_ticks (far above the rounding of the age)."""
 
 
 def _tip_anemometer(params: SimParams) -> bool:
@@ -329,6 +537,20 @@ def piece_args(params: SimParams, consts: np.ndarray) -> np.ndarray:
     args[A_CRANE + 1] = params.crane.pivot_height
     args[A_TIP] = float(_tip_anemometer(params))
     return args
+
+
+def _command_arrays(applied: Applied) -> tuple[list[int], list[float]]:
+    """Return compiled_tick's modes and values of applied inputs (a velocity of 0 plans as HOLD does)."""
+    modes: list[int] = []
+    values: list[float] = []
+    for command, target in zip(applied.velocity, applied.position):
+        if math.isfinite(target):
+            modes.append(POSITION)
+            values.append(target)
+        else:
+            modes.append(VELOCITY)
+            values.append(command)
+    return modes, values
 
 
 def _check_finite(what: str, values: tuple[float, ...]) -> None:
@@ -374,6 +596,11 @@ class Simulation:
         return self._y.copy()
 
     @property
+    def last_tick(self) -> TickStats:
+        """Return the integrator's statistics of the last tick."""
+        return self._stats
+
+    @property
     def joints(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Return the joint positions and velocities now, JOINT_NAMES order (rad, m, rad/s, m/s)."""
         return tuple(self._q), tuple(self._qd)
@@ -382,11 +609,6 @@ class Simulation:
     def energy_bound(self) -> float:
         """Return the divergence guard's kinetic-energy bound of the parameters, J (divergence.py)."""
         return self._energy_bound
-
-    @property
-    def last_tick(self) -> TickStats:
-        """Return the integrator's statistics of the last tick."""
-        return self._stats
 
     def set_params(self, params: SimParams) -> None:
         """Use new parameters from the next tick on, keeping the state.
@@ -400,6 +622,7 @@ class Simulation:
         self._limits = np.array(
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits]
         )
+        self._max_velocity = [lim.max_velocity for lim in params.crane.limits]
 
     def reset(self) -> None:
         """Return to the initial state at time 0, with no inputs held."""
@@ -410,6 +633,7 @@ class Simulation:
         self._commands = [_Command() for _ in JOINT_NAMES]
         self._wind: Vec3 = (0.0, 0.0, 0.0)
         self._wind_time_ns: int | None = None
+        self._inputs_set = 0
         self._h: float | None = None
         self._stats = TickStats(0, 0, 0, 0)
         self._now: tuple[tuple[float, ...], Vec3] | None = None
@@ -449,6 +673,7 @@ class Simulation:
             raise InputError(msg)
         self._wind = vel
         self._wind_time_ns = self._time_ns
+        self._inputs_set += 1
 
     def set_wind_speed(self, speed: float) -> None:
         """Hold a wind speed, m/s, blowing towards the parameter wind.direction.
@@ -472,10 +697,12 @@ class Simulation:
         """
         j = joint_index(joint)
         velocity = float(velocity)
-        _check_finite(f'{JOINT_NAMES[j]} velocity command', (velocity,))
-        vmax = self._params.crane.limits[j].max_velocity
+        if not math.isfinite(velocity):  # the text only when it is needed: this runs for every command
+            _check_finite(f'{JOINT_NAMES[j]} velocity command', (velocity,))
+        vmax = self._max_velocity[j]
         clamped = min(vmax, max(-vmax, velocity))
         self._commands[j] = _Command('velocity', clamped, self._time_ns)
+        self._inputs_set += 1
         return clamped
 
     def command_position(self, joint: int | str, position: float) -> float:
@@ -486,47 +713,35 @@ class Simulation:
         """
         j = joint_index(joint)
         position = float(position)
-        _check_finite(f'{JOINT_NAMES[j]} position command', (position,))
+        if not math.isfinite(position):  # the text only when it is needed: this runs for every command
+            _check_finite(f'{JOINT_NAMES[j]} position command', (position,))
         lim = self._params.crane.limits[j]
         clamped = min(lim.max, max(lim.min, position))
         self._commands[j] = _Command('position', clamped, self._time_ns)
+        self._inputs_set += 1
         return clamped
 
     def input_status(self) -> InputStatus:
         """Return the ages and states of the held inputs."""
         inputs = self._params.inputs
-        # Ages are compared in integer ns: an input exactly timeout old is not yet stale.
         if self._wind_time_ns is None:
             wind_age = None
             wind_stale = inputs.wind_timeout > 0.0
         else:
             wind_age = (self._time_ns - self._wind_time_ns) * 1e-9
-            wind_stale = inputs.wind_timeout > 0.0 and (
-                self._time_ns - self._wind_time_ns > round(inputs.wind_timeout * 1e9))
-        command_timeout_ns = round(inputs.command_timeout * 1e9)
-        stale = []
-        for cmd in self._commands:
-            stale.append(
-                cmd.mode == 'velocity'
-                and inputs.command_timeout > 0.0
-                and self._time_ns - cmd.time_ns > command_timeout_ns
-            )
+            wind_stale = _stale(self._time_ns, self._wind_time_ns, inputs.wind_timeout)
+        stale = [cmd.mode == 'velocity' and _stale(self._time_ns, cmd.time_ns, inputs.command_timeout)
+                 for cmd in self._commands]
         return InputStatus(
             wind_age, wind_stale, tuple(c.mode for c in self._commands), tuple(stale)
         )
 
     def applied(self) -> Applied:
         """Return what the next tick feeds the physics from the held inputs (see Applied)."""
-        status = self.input_status()
-        velocity, position = [], []
-        for j, cmd in enumerate(self._commands):
-            if cmd.mode == 'position':
-                velocity.append(math.nan)
-                position.append(cmd.value)
-            else:
-                velocity.append(cmd.value if cmd.mode == 'velocity' and not status.command_stale[j] else 0.0)
-                position.append(math.nan)
-        return Applied(tuple(velocity), tuple(position), self._wind_in_force(status))
+        modes, values, wind, _ = self._held()
+        velocity = tuple(math.nan if m == POSITION else v if m == VELOCITY else 0.0 for m, v in zip(modes, values))
+        position = tuple(v if m == POSITION else math.nan for m, v in zip(modes, values))
+        return Applied(velocity, position, wind)
 
     def _wind_in_force(self, status: InputStatus) -> Vec3:
         if status.wind_stale and self._params.inputs.wind_stale_policy == 'zero':
@@ -553,15 +768,15 @@ class Simulation:
         k = profile_factor(self._ends_at_rest().tip[2], aero.anemometer_height, aero.profile_exponent)
         return (k * wind[0], k * wind[1], k * wind[2])
 
-    def _plans(self, applied: Applied) -> list[list[Segment]]:
+    def _plans(self, modes: Sequence[int], values: Sequence[float]) -> list[list[Segment]]:
         plans = []
-        for j, (command, target) in enumerate(zip(applied.velocity, applied.position)):
+        for j, (mode, value) in enumerate(zip(modes, values)):
             lim = self._params.crane.limits[j]
             x, v = self._q[j], self._qd[j]
-            if math.isfinite(target):
-                plans.append(plan_to_position(x, v, target, lim.max_velocity, lim.max_acceleration))
+            if mode == POSITION:
+                plans.append(plan_to_position(x, v, value, lim.max_velocity, lim.max_acceleration))
             else:
-                plans.append(plan_velocity(x, v, command, lim))
+                plans.append(plan_velocity(x, v, value if mode == VELOCITY else 0.0, lim))
         return plans
 
     # Stepping ----------------------------------------------------------------------------
@@ -600,16 +815,18 @@ class Simulation:
         """
         p = self._params
         dt_ns = p.integrator.dt_ns
+        args = self._args()
         if applied is None:
-            applied = self.applied()
-        wind = applied.wind
-        args = piece_args(p, self._model.consts)
+            modes, values, wind, _ = self._held()
+        else:
+            modes, values = _command_arrays(applied)
+            wind = applied.wind
         args[A_WIND:A_WIND + 3] = wind
         try:
             if self._integrate is integrate:
-                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(applied, args)
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_compiled(modes, values, args)
             else:
-                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(applied, args)
+                y, q, qd, acc, h, pieces, accepted, rejected, evaluations = self._tick_python(modes, values, args)
         except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
             msg = f'the integrator divided by zero in the tick at t = {self._time_ns * 1e-9:.6g} s'
             raise IntegrationError(msg) from None
@@ -622,23 +839,170 @@ class Simulation:
         self._stats = TickStats(pieces, accepted, rejected, evaluations)
         self._now = (acc, wind)
 
-    @staticmethod
-    def _command_arrays(applied: Applied) -> tuple[np.ndarray, np.ndarray]:
-        """Return compiled_tick's modes and values (a velocity of 0 plans as HOLD does)."""
-        modes = np.empty(len(JOINT_NAMES), dtype=np.int64)
-        values = np.empty(len(JOINT_NAMES))
-        for j, (command, target) in enumerate(zip(applied.velocity, applied.position)):
-            if math.isfinite(target):
-                modes[j], values[j] = POSITION, target
-            else:
-                modes[j], values[j] = VELOCITY, command
-        return modes, values
+    def _args(self) -> np.ndarray:
+        """Return a piece's argument array with the constants, the crane and the tip flag filled in."""
+        return piece_args(self._params, self._model.consts)
 
-    def _tick_compiled(self, applied: Applied, args: np.ndarray) -> tuple:
+    def _held(self) -> tuple[list[int], list[float], Vec3, int | None]:
+        """Return the joint commands and the wind in force now, and a time before which none goes stale.
+
+        The commands as compiled_tick takes them (modes HOLD, VELOCITY or POSITION, a stale
+        velocity command HOLD; values), the wind after the stale policy; input_status() in one
+        pass, with what plan_ticks needs to know when to look again (None: not before a new input).
+        """
+        inputs = self._params.inputs
+        now = self._time_ns
+        timeout = inputs.command_timeout
+        recheck: int | None = None
+        modes: list[int] = []
+        values: list[float] = []
+        for cmd in self._commands:
+            mode = HOLD
+            if cmd.mode == 'position':
+                mode = POSITION
+            elif cmd.mode == 'velocity' and not _stale(now, cmd.time_ns, timeout):
+                mode = VELOCITY
+                if timeout > 0.0:
+                    at = cmd.time_ns + math.floor(timeout * 1e9) - STALE_MARGIN_NS
+                    recheck = at if recheck is None else min(recheck, at)
+            modes.append(mode)
+            values.append(cmd.value)
+        wind = self._wind
+        timeout = inputs.wind_timeout
+        if self._wind_time_ns is None:
+            wind_stale = timeout > 0.0
+        else:
+            wind_stale = _stale(now, self._wind_time_ns, timeout)
+            if timeout > 0.0 and not wind_stale:
+                at = self._wind_time_ns + math.floor(timeout * 1e9) - STALE_MARGIN_NS
+                recheck = at if recheck is None else min(recheck, at)
+        if wind_stale and inputs.wind_stale_policy == 'zero':
+            wind = (0.0, 0.0, 0.0)
+        return modes, values, wind, recheck
+
+    def plan_ticks(self, n: int, before_tick: Callable[[int], object] | None = None) -> HeldInputs:
+        """Return the inputs in force over the next n ticks, applying tick k's inputs first.
+
+        The input side of advance() for n ticks, without integrating: before_tick(k) is called
+        with the sim time at tick k's start (time_ns reads it), to apply what arrives by then
+        (set_wind, command_velocity, ...); then the held inputs, their ages and staleness give
+        tick k's row. If before_tick(k) returns False, the plan ends before tick k (k rows).
+        Afterwards the time is back where it was, the inputs are held as after the last call:
+        advance_ticks(plan) then runs the ticks.
+        """
+        dt_ns = self._params.integrator.dt_ns
+        start = self._time_ns
+        modes = np.empty((n, len(JOINT_NAMES)), dtype=np.int64)
+        values = np.empty((n, len(JOINT_NAMES)))
+        winds = np.empty((n, 3))
+        seen = -1
+        recheck: int | None = None
+        first = 0
+        row: tuple[np.ndarray, np.ndarray, Vec3] | None = None
+        try:
+            for k in range(n):
+                t = start + k * dt_ns
+                self._time_ns = t
+                if before_tick is not None and before_tick(k) is False:
+                    n = k
+                    break
+                if row is None or seen != self._inputs_set or (recheck is not None and t >= recheck):
+                    if row is not None:
+                        modes[first:k], values[first:k], winds[first:k] = row
+                    held_modes, held_values, held_wind, recheck = self._held()
+                    row = (np.array(held_modes), np.array(held_values), held_wind)
+                    seen = self._inputs_set
+                    first = k
+            if row is not None:
+                modes[first:n], values[first:n], winds[first:n] = row
+        finally:
+            self._time_ns = start
+        return HeldInputs(modes[:n], values[:n], winds[:n])
+
+    def advance_ticks(self, held: HeldInputs) -> TickBatch:
+        """Advance len(held.winds) ticks in one compiled call, tick k with held's row k in force.
+
+        The same numbers as advance() tick by tick with the same inputs, to the last bit
+        (test/core/test_batch.py); the held inputs themselves are not changed (plan_ticks
+        applies them). Needs the compiled core (numba) and the default integrator.
+
+        Raises:
+            IntegrationError: The integrator failed, or a DivergenceError; the simulation then
+                stands at the start of the failing tick, with the ticks before it done.
+        """
+        if self._integrate is not integrate:
+            msg = 'advance_ticks needs the default integrator (stepper.integrate)'
+            raise ValueError(msg)
+        p = self._params
+        integ = p.integrator
+        dt_ns = integ.dt_ns
+        n = held.winds.shape[0]
+        modes = np.ascontiguousarray(held.modes, dtype=np.int64)
+        values = np.ascontiguousarray(held.values, dtype=np.float64)
+        winds = np.ascontiguousarray(held.winds, dtype=np.float64)
+        ys = np.empty((n, STATE_SIZE))
+        qs = np.empty((n, 4))
+        qds = np.empty((n, 4))
+        accs = np.empty((n, 4))
+        jx, jy, jz = self._model.inertia
+        start = self._time_ns
+        try:
+            done, code, t_at, h_at, err, h, y_last, pieces, accepted, rejected, evals, total = run_ticks(
+                self._y, np.array(self._q), np.array(self._qd), 0.0 if self._h is None else self._h,
+                modes, values, winds, self._limits, self._args(), dt_ns * 1e-9, integ.rtol, integ.atol,
+                integ.max_steps_per_tick, p.load.mass, jx, jy, jz, self._energy_bound, ys, qs, qds, accs,
+            )
+        except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
+            msg = f'the integrator divided by zero in the ticks from t = {self._time_ns * 1e-9:.6g} s'
+            raise IntegrationError(msg) from None
+        if done:
+            self._y = ys[done - 1].copy()
+            self._q, self._qd = qs[done - 1].tolist(), qds[done - 1].tolist()
+            self._h = h
+            self._time_ns = start + done * dt_ns
+            self._stats = TickStats(pieces, accepted, rejected, evals)
+            self._now = (tuple(accs[done - 1].tolist()), tuple(winds[done - 1].tolist()))
+        if done < n:
+            if code == DIVERGED:
+                check_state(y_last, p.load.mass, self._model.inertia, self._energy_bound,
+                            (self._time_ns + dt_ns) * 1e-9)
+                msg = f'diverged at t = {(self._time_ns + dt_ns) * 1e-9:.9g} s'
+                raise IntegrationError(msg)
+            check(code, self._time_ns * 1e-9 + t_at, h_at, err, integ.max_steps_per_tick)
+            msg = f'integrator status {code} at t = {self._time_ns * 1e-9:.9g} s'
+            raise IntegrationError(msg)
+        return TickBatch(start, dt_ns, ys, qs, qds, accs, winds, total)
+
+    def advance_many(self, n: int, before_tick: Callable[[int], object] | None = None) -> TickBatch:
+        """Advance n ticks in one compiled call: plan_ticks(n, before_tick), then advance_ticks.
+
+        What n calls of advance() give, each after before_tick(k) at its start (to the last bit),
+        at a fraction of their cost when the inputs are known ahead (offline, sweeps).
+
+        Raises:
+            IntegrationError: As advance_ticks; the inputs are then held as after the last
+                before_tick call.
+        """
+        return self.advance_ticks(self.plan_ticks(n, before_tick))
+
+    def snapshots(self, batch: TickBatch, ticks: np.ndarray | slice | None = None) -> np.ndarray:
+        """Return snapshot rows (layout S_*) of a batch's ticks (all by default): what snapshot() shows after each."""
+        sel = slice(None) if ticks is None else ticks
+        ys = np.ascontiguousarray(batch.states[sel])
+        out = np.empty((ys.shape[0], SNAPSHOT_SIZE))
+        crane = self._params.crane
+        snapshot_rows(
+            ys, np.ascontiguousarray(batch.joint_positions[sel]), np.ascontiguousarray(batch.joint_velocities[sel]),
+            np.ascontiguousarray(batch.joint_accelerations[sel]), np.ascontiguousarray(batch.winds[sel]),
+            self._model.consts, crane.pivot_radius, crane.pivot_height, self._tip_anemometer, self._model.rigid, out,
+        )
+        return out
+
+    def _tick_compiled(self, modes: Sequence[int], values: Sequence[float], args: np.ndarray) -> tuple:
         integ = self._params.integrator
-        modes, values = self._command_arrays(applied)
         y, q, qd, acc, h, pieces, accepted, rejected, evals, code, t_at, h_at, err = compiled_tick(
-            self._y, np.array(self._q), np.array(self._qd), modes, values, self._limits, args,
+            self._y, np.array(self._q), np.array(self._qd), np.array(modes, dtype=np.int64), np.array(values),
+            self._limits, args,
             integ.dt_ns * 1e-9, 0.0 if self._h is None else self._h, integ.rtol, integ.atol,
             integ.max_steps_per_tick,
         )
@@ -646,11 +1010,11 @@ class Simulation:
             check(code, self._time_ns * 1e-9 + t_at, h_at, err, integ.max_steps_per_tick)
         return y, q.tolist(), qd.tolist(), tuple(acc.tolist()), h, pieces, accepted, rejected, evals
 
-    def _tick_python(self, applied: Applied, args: np.ndarray) -> tuple:
+    def _tick_python(self, modes: Sequence[int], values: Sequence[float], args: np.ndarray) -> tuple:
         """The tick of compiled_tick, with a Python integrator per piece (a reference)."""
         p = self._params
         integ = p.integrator
-        pieces = split_tick(tuple(self._q), tuple(self._qd), self._plans(applied), integ.dt_ns * 1e-9)
+        pieces = split_tick(tuple(self._q), tuple(self._qd), self._plans(modes, values), integ.dt_ns * 1e-9)
         y = self._y
         h = self._h
         accepted = rejected = evaluations = 0
