@@ -40,7 +40,6 @@ ONLY: dict[str, set[str]] = {
 SIBLINGS = {'bag', 'ros', 'sweep'}
 """Subpackages of one layer that do not import each other."""
 KNOWN: dict[tuple[str, str], str] = {
-    ('bag.shipped', 'cli'): 'being removed: the shipped-bag builder will call the offline run, not cli.simulate',
 }
 """Imports against the rules that are being removed (by work in progress), with why they are allowed now."""
 

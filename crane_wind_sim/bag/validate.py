@@ -66,10 +66,22 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 
 from .. import config
-from ..core import JOINT_NAMES, Applied, InputError, ParameterError, Simulation
+from ..core import JOINT_NAMES, Applied, InputError, ParameterError, SimParams, Simulation
 from ..core.crane import boom_tip
+from ..core.jit import ENABLED as COMPILED
 from ..core.rotation import quat_to_bryant
-from ..core.simulation import check_applied
+from ..core.simulation import (
+    S_BRYANT,
+    S_JOINT_POSITIONS,
+    S_ORIENTATION,
+    S_POSITION,
+    S_ROPE_FORCE,
+    S_TIP,
+    S_WIND,
+    HeldInputs,
+    check_applied,
+    command_arrays,
+)
 from ..interface import (
     APPLIED,
     OUTPUTS,
@@ -80,6 +92,7 @@ from ..interface import (
     parameter_values,
     resolve,
 )
+from ..offline import BLOCK_TICKS
 from .compare import (
     DEFAULT_TOLERANCE_PCT,
     EXACT_LIMITS,
@@ -563,12 +576,25 @@ class _Rows:
 
     def __init__(self) -> None:
         self.rows: list[tuple] = []
+        self.blocks: list[tuple[np.ndarray, np.ndarray]] = []
 
     def add(self, s: Any) -> None:
+        """Add a tick's snapshot."""
         self.rows.append((s.time_ns, s.position, s.orientation, s.rope_force, s.joint_positions,
                           s.bryant_angles, s.wind, s.boom_tip))
 
+    def add_block(self, times_ns: np.ndarray, rows: np.ndarray) -> None:
+        """Add the snapshot rows (Simulation.snapshots) of a block of ticks."""
+        self.blocks.append((times_ns, rows))
+
     def run(self) -> _Run:
+        """Return the run: the blocks' rows, or the snapshots, in order (one or the other)."""
+        if self.blocks:
+            t = np.concatenate([b[0] for b in self.blocks])
+            rows = np.concatenate([b[1] for b in self.blocks])
+            cols = [(S_POSITION, 3), (S_ORIENTATION, 4), (S_ROPE_FORCE, 3), (S_JOINT_POSITIONS, 4), (S_BRYANT, 3),
+                    (S_WIND, 3), (S_TIP, 3)]
+            return _Run(t, *(rows[:, c:c + w].copy() for c, w in cols))
         r = self.rows
         return _Run(np.array([x[0] for x in r], dtype=np.int64),
                     *(np.array([x[i] for x in r], dtype=float) for i in range(1, 8)))
@@ -597,32 +623,34 @@ def _resimulate(plan: _Plan, *, duration_ns: int) -> tuple[_Run, int, int]:
     return rows.run(), invalid, 0
 
 
-def _replay_applied(
-    values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], *, duration_ns: int
-) -> tuple[_Run, int]:
-    """Feed what the node applied at the ticks it applied it; return the run and parameter changes.
+class _Schedule(NamedTuple):
+    """The applied stream tick by tick: what each tick takes, and the parameters from a tick on."""
 
-    As the node: at each tick, first the parameter changes that take effect at its start (the
-    core's parameters are replaced where they differ), then the applied commands and wind, then
-    Simulation.step with them.
-    """
-    sim = Simulation(config.to_sim_params(values))
+    applied: list[Applied]
+    """Per tick: what the node fed the physics."""
+    params: dict[int, SimParams]
+    """Tick -> the parameters in force from it on, where they changed."""
+
+
+def _schedule(values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], ticks: int,
+              dt_ns: int, start: Applied) -> _Schedule:
+    """Place the applied stream on the ticks, as the node took it (parameters first, then inputs)."""
     values = dict(values)
-    current = sim.applied()
+    params = config.to_sim_params(values)
+    current = start
     streams = {k: iter(v) for k, v in applied.items()}
     pending = {k: next(it, None) for k, it in streams.items()}
-    changes = 0
-    rows = _Rows()
+    out: list[Applied] = []
+    changes: dict[int, SimParams] = {}
     first = True
-    while sim.time_ns < duration_ns:
-        t = sim.time_ns
+    for k in range(ticks):
+        t = k * dt_ns
         while (item := pending['parameters']) is not None and item[0] <= t:
             if not first:
                 values.update(_checked_changes(item[1][1]))
-                params = config.to_sim_params(values)
-                if params != sim.params:
-                    sim.set_params(params)
-                    changes += 1
+                new = config.to_sim_params(values)
+                if new != params:
+                    changes[k] = params = new
             first = False
             pending['parameters'] = next(streams['parameters'], None)
         while (item := pending['joint_commands']) is not None and item[0] <= t:
@@ -631,8 +659,43 @@ def _replay_applied(
         while (item := pending['wind']) is not None and item[0] <= t:
             current = current._replace(wind=item[1])
             pending['wind'] = next(streams['wind'], None)
-        rows.add(sim.step(current))
-    return rows.run(), changes
+        out.append(current)
+    return _Schedule(out, changes)
+
+
+def _replay_applied(
+    values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], *, duration_ns: int
+) -> tuple[_Run, int]:
+    """Feed what the node applied at the ticks it applied it; return the run and parameter changes.
+
+    As the node: at each tick, first the parameter changes that take effect at its start (the
+    core's parameters are replaced where they differ), then the applied commands and wind, then
+    the tick with them. With the compiled core the ticks between two parameter changes go in
+    blocks of one compiled call (Simulation.advance_ticks: the numbers of Simulation.step, to
+    the last bit); without it tick by tick.
+    """
+    sim = Simulation(config.to_sim_params(values))
+    dt_ns = sim.params.integrator.dt_ns
+    ticks = -(-duration_ns // dt_ns)
+    plan = _schedule(values, applied, ticks, dt_ns, sim.applied())
+    rows = _Rows()
+    if not COMPILED:
+        for k, a in enumerate(plan.applied):
+            if k in plan.params:
+                sim.set_params(plan.params[k])
+            rows.add(sim.step(a))
+        return rows.run(), len(plan.params)
+    commands = [command_arrays(a) for a in plan.applied]
+    modes = np.array([c[0] for c in commands], dtype=np.int64).reshape(ticks, -1)
+    held_values = np.array([c[1] for c in commands], dtype=np.float64).reshape(ticks, -1)
+    winds = np.array([a.wind for a in plan.applied], dtype=np.float64).reshape(ticks, 3)
+    cuts = sorted({0, ticks, *plan.params, *range(0, ticks, BLOCK_TICKS)})
+    for k0, k1 in zip(cuts, cuts[1:]):
+        if k0 in plan.params:
+            sim.set_params(plan.params[k0])
+        batch = sim.advance_ticks(HeldInputs(modes[k0:k1], held_values[k0:k1], winds[k0:k1]))
+        rows.add_block(batch.times_ns(), sim.snapshots(batch))
+    return rows.run(), len(plan.params)
 
 
 def _checked_changes(changes: dict[str, Any]) -> dict[str, Any]:

@@ -539,7 +539,7 @@ def piece_args(params: SimParams, consts: np.ndarray) -> np.ndarray:
     return args
 
 
-def _command_arrays(applied: Applied) -> tuple[list[int], list[float]]:
+def command_arrays(applied: Applied) -> tuple[list[int], list[float]]:
     """Return compiled_tick's modes and values of applied inputs (a velocity of 0 plans as HOLD does)."""
     modes: list[int] = []
     values: list[float] = []
@@ -819,7 +819,7 @@ class Simulation:
         if applied is None:
             modes, values, wind, _ = self._held()
         else:
-            modes, values = _command_arrays(applied)
+            modes, values = command_arrays(applied)
             wind = applied.wind
         args[A_WIND:A_WIND + 3] = wind
         try:
