@@ -7,7 +7,8 @@ ones: ``load/pose`` (or a reference pose topic), ``rope/tension`` and ``joint_st
 How the inputs are replayed (the time base):
     ``applied`` (exact): the bag has the node's ``~/applied/joint_commands``, ``~/applied/wind``
     and ``~/applied/parameters`` from its first tick on (``record`` takes them by default; they
-    are transient local, so a recorder that joins late still gets them). Each says what the node
+    are transient local, so a recorder that joins late still gets them if fewer than
+    interface.APPLIED_DEPTH changes came before it). Each says what the node
     fed the physics from the tick its stamp names on: the commands after clamping and the
     dead-man timeout, the wind after the fusion of anemometers and the stale policy, the
     parameters at the first tick and each runtime change. The replay starts from the parameters
@@ -479,6 +480,13 @@ def _plan(
     """Choose the time base and place every input on the sim time axis."""
     series = recorded.series
     outputs = next((series[k] for k in ('pose', 'joints', 'tension') if k in series), None)
+    restarts = [t for t, (first, _) in recorded.applied['parameters'][1:] if first]
+    if restarts:
+        msg = (
+            f'{bag}: ~/applied/parameters starts again at {restarts[0] * 1e-9:.9g} s (a ~/reset during the'
+            ' recording?): validate one run per bag'
+        )
+        raise BagError(msg)
     gap = _applied_gap(recorded.applied)
     base = _time_base(choice, info.custom_data, outputs, gap)
     if base == 'applied' and gap:
@@ -600,10 +608,10 @@ class _Rows:
                     *(np.array([x[i] for x in r], dtype=float) for i in range(1, 8)))
 
 
-def _resimulate(plan: _Plan, *, duration_ns: int) -> tuple[_Run, int, int]:
+def _resimulate(bag: Path, plan: _Plan, *, duration_ns: int) -> tuple[_Run, int, int]:
     """Run the plan until duration_ns; return the run, invalid inputs and parameter changes."""
     if plan.base == 'applied':
-        run, changes = _replay_applied(plan.values, plan.applied, duration_ns=duration_ns)
+        run, changes = _replay_applied(bag, plan.values, plan.applied, duration_ns=duration_ns)
         return run, 0, changes
     values = plan.values
     sim = Simulation(config.to_sim_params(values))
@@ -632,7 +640,7 @@ class _Schedule(NamedTuple):
     """Tick -> the parameters in force from it on, where they changed."""
 
 
-def _schedule(values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], ticks: int,
+def _schedule(bag: Path, values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], ticks: int,
               dt_ns: int, start: Applied) -> _Schedule:
     """Place the applied stream on the ticks, as the node took it (parameters first, then inputs)."""
     values = dict(values)
@@ -647,8 +655,12 @@ def _schedule(values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]],
         t = k * dt_ns
         while (item := pending['parameters']) is not None and item[0] <= t:
             if not first:
-                values.update(_checked_changes(item[1][1]))
-                new = config.to_sim_params(values)
+                try:
+                    values.update(_checked_changes(item[1][1]))
+                    new = config.to_sim_params(values)
+                except ParameterError as exc:
+                    msg = f'{bag}: ~/applied/parameters at {item[0] * 1e-9:.9g} s: {exc}'
+                    raise BagError(msg) from None
                 if new != params:
                     changes[k] = params = new
             first = False
@@ -664,7 +676,7 @@ def _schedule(values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]],
 
 
 def _replay_applied(
-    values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], *, duration_ns: int
+    bag: Path, values: dict[str, Any], applied: dict[str, list[tuple[int, Any]]], *, duration_ns: int
 ) -> tuple[_Run, int]:
     """Feed what the node applied at the ticks it applied it; return the run and parameter changes.
 
@@ -677,7 +689,7 @@ def _replay_applied(
     sim = Simulation(config.to_sim_params(values))
     dt_ns = sim.params.integrator.dt_ns
     ticks = -(-duration_ns // dt_ns)
-    plan = _schedule(values, applied, ticks, dt_ns, sim.applied())
+    plan = _schedule(bag, values, applied, ticks, dt_ns, sim.applied())
     rows = _Rows()
     if not COMPILED:
         for k, a in enumerate(plan.applied):
@@ -699,12 +711,12 @@ def _replay_applied(
 
 
 def _checked_changes(changes: dict[str, Any]) -> dict[str, Any]:
-    """Return the runtime changes of simulator parameters, each checked against its spec."""
-    try:
-        return {n: config.check_value(n, v) for n, v in changes.items() if n in config.SPECS}
-    except ParameterError as exc:
-        msg = f'~/applied/parameters: {exc}'
-        raise BagError(msg) from None
+    """Return the runtime changes of simulator parameters, each checked against its spec.
+
+    Raises:
+        ParameterError: A value does not suit its parameter.
+    """
+    return {n: config.check_value(n, v) for n, v in changes.items() if n in config.SPECS}
 
 
 # Comparing --------------------------------------------------------------------------------
@@ -891,7 +903,7 @@ def validate(
     count = len(plan.inputs) if plan.base != 'applied' else sum(len(v) for v in plan.applied.values())
     if progress is not None:
         progress(f're-simulating {duration_ns * 1e-9:.2f} s of {bag} ({count} inputs, time base {plan.base})')
-    run, invalid, changes = _resimulate(plan, duration_ns=duration_ns)
+    run, invalid, changes = _resimulate(bag, plan, duration_ns=duration_ns)
     pose_topic = resolve(OUTPUTS['pose'].name, namespace=namespace)
     weight = sim_params.load.mass * sim_params.gravity
     result = _compare(bag, run, series, dt_ns=dt_ns, weight=weight, reference=reference,

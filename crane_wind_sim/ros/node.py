@@ -250,13 +250,7 @@ class CraneSimNode(Node):
             )
             for key, topic in interface.OUTPUTS.items()
         }
-        self._applied_publishers = {
-            key: self.create_publisher(
-                convert.message_class(topic.msgtype), topic.name, _qos(topic.qos),
-                qos_overriding_options=QoSOverridingOptions.with_default_policies(),
-            )
-            for key, topic in interface.APPLIED.items()
-        }
+        self._applied_publishers = self._create_applied_publishers()
         self._announced: Applied | None = None
         """What ~/applied/* last said the ticks take (None: nothing yet, or since ~/reset)."""
         self._announced_values: dict[str, Any] | None = None
@@ -276,6 +270,16 @@ class CraneSimNode(Node):
         self.create_service(Trigger, '~/step', self._on_step)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
+
+    def _create_applied_publishers(self) -> dict[str, Any]:
+        """Return new ~/applied/* publishers: transient local, with no history.
+
+        Their QoS is not overridable: validate's exact replay needs every message they send.
+        """
+        return {
+            key: self.create_publisher(convert.message_class(topic.msgtype), topic.name, _qos(topic.qos))
+            for key, topic in interface.APPLIED.items()
+        }
 
     def _subscribe(self, key: str, topic: str, msgtype: str, qos: QoSProfile) -> None:
         self.create_subscription(
@@ -586,6 +590,10 @@ class CraneSimNode(Node):
         self._tip_speed = None
         self._markers_last = None
         self._announced = self._announced_values = None
+        # A new run from t = 0: a recorder that joins later must not get the old run's history.
+        for publisher in self._applied_publishers.values():
+            self.destroy_publisher(publisher)
+        self._applied_publishers = self._create_applied_publishers()
         if self._tf is not None:
             self._tf.reset()
         self._error = ''

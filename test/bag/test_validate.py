@@ -422,3 +422,46 @@ def test_malformed_applied_inputs_are_a_bag_error(tmp_path: Path) -> None:
                 writer.write(topic, 0, message)
         with pytest.raises(BagError, match=match):
             validate(path)
+
+
+def _applied_bag(path: Path, parameter_events: list[tuple[int, Any]]) -> Path:
+    """Write a bag of the applied topics at t = 0 and the given ~/applied/parameters events."""
+    from crane_wind_sim.core import Applied
+    from crane_wind_sim.interface import applied_messages
+
+    joints, wind = applied_messages(Applied((0.0,) * 4, (math.nan,) * 4, (0.0, 0.0, 0.0)), 0)
+    with BagWriter(path) as writer:
+        for topic, message in (('/crane_wind_sim/applied/joint_commands', joints), ('/crane_wind_sim/applied/wind', wind)):
+            writer.add_topic(topic, message.__msgtype__)
+            writer.write(topic, 0, message)
+        writer.add_topic('/crane_wind_sim/applied/parameters', 'rcl_interfaces/msg/ParameterEvent')
+        for i, (_, event) in enumerate(parameter_events):
+            writer.write('/crane_wind_sim/applied/parameters', i, event)
+        writer.add_topic('/load/pose', 'geometry_msgs/msg/PoseStamped')
+        pose = T['geometry_msgs/msg/PoseStamped'](
+            header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=1, nanosec=0), frame_id='world'),
+            pose=T['geometry_msgs/msg/Pose'](position=T['geometry_msgs/msg/Point'](x=0.0, y=0.0, z=0.0),
+                                              orientation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0)))
+        writer.write('/load/pose', 10**9, pose)
+    return path
+
+
+def test_an_applied_stream_that_starts_again_is_refused(tmp_path: Path) -> None:
+    """Two first-tick parameter events (a ~/reset during the recording) are one run too many."""
+    from crane_wind_sim.interface import parameter_event
+
+    first = parameter_event(0, '/crane_wind_sim', {'rate_hz': ('double', 100.0)}, first=True)
+    bag = _applied_bag(tmp_path / 'twice', [(0, first), (0, first)])
+    with pytest.raises(BagError, match=r'twice: ~/applied/parameters starts again at 0 s \(a ~/reset'):
+        validate(bag)
+
+
+def test_a_bad_applied_parameter_change_names_the_bag_and_the_time(tmp_path: Path) -> None:
+    """A recorded runtime change the parameters refuse is a BagError with the bag, the topic and the stamp."""
+    from crane_wind_sim.interface import parameter_event
+
+    first = parameter_event(0, '/crane_wind_sim', {'rate_hz': ('double', 100.0)}, first=True)
+    change = parameter_event(500_000_000, '/crane_wind_sim', {'joints.slew.min': ('double', 9.0)}, first=False)
+    bag = _applied_bag(tmp_path / 'bad', [(0, first), (500_000_000, change)])
+    with pytest.raises(BagError, match=r'bad: ~/applied/parameters at 0.5 s: .*crane.initial.slew'):
+        validate(bag)

@@ -586,3 +586,23 @@ def test_load_moment_on_diagnostics_follows_the_chart_parameters(ros_domain_id: 
             assert status(h, 'load moment').level == level
         (bad,) = node.set_parameters([Parameter('safety.load_chart.radii', value=[1.0, 2.0])])
         assert not bad.successful and 'got 2 and 11' in bad.reason
+
+
+def test_reset_drops_the_applied_history_a_late_recorder_would_get(ros_domain_id: int) -> None:
+    """After ~/reset a subscriber that joins late gets the new run's applied inputs alone, from t = 0."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    topic = interface.resolve(interface.APPLIED['joint_commands'].name, node=config.NODE_NAME)
+    with running(LOCKSTEP, ros_domain_id) as h:
+        step(h, 2)
+        send(h, 'joint_commands', joint_command(['slew'], velocity=[0.1]))
+        step(h, 3)  # the old run: applied at 0 and at 0.02 s
+        assert h.call(Trigger, '/crane_wind_sim/reset', Trigger.Request()).success
+        step(h, 1)  # the new run's first tick
+        late = h.listen(topic, interface.APPLIED['joint_commands'].msgtype, latched)
+        h.until(lambda: len(late) >= 1, what='the new run on a late subscriber')
+        for _ in range(20):
+            h.spin(0.01)
+        msgs = [interface.deserialize(b, 'sensor_msgs/msg/JointState') for b in late]
+        assert [(m.header.stamp.sec, m.header.stamp.nanosec, list(m.velocity)) for m in msgs] == [(0, 0, [0.0] * 4)]
