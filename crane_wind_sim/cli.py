@@ -614,6 +614,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except CraneSimError as exc:
         print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
         return 2
+    except OSError as exc:  # a path that cannot be made or written (under a file, no permission, disk full)
+        where = f'{exc.filename}: ' if exc.filename else ''
+        print(f'{PROG}: error: {where}{exc.strerror or one_line(exc)}', file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted', file=sys.stderr)
         return 130

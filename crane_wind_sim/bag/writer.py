@@ -189,7 +189,7 @@ class BagWriter:
         if not (self.path.exists() or self.path.is_symlink()):
             return
         if not self.overwrite:
-            msg = f'{self.path}: exists already, not overwriting (pass overwrite=True)'
+            msg = f'{self.path}: exists already, not overwriting (--overwrite replaces it)'
             raise BagError(msg)
         if not _is_replaceable(self.path):
             msg = f'{self.path}: exists and is not a bag directory, not overwriting'

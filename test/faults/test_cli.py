@@ -24,6 +24,7 @@ from .support import (
     file_size_limit,
     joint_command,
     one_line,
+    run_cli,
     tmpfs,
     wind_speed,
     wind_velocity,
@@ -185,3 +186,22 @@ def test_plot_refuses_a_bad_bag(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert main(['plot', str(bag), '--out', str(plots)]) == 2
     assert error_line(capsys) == f'crane-wind-sim: error: {bag}: {problem}'
     assert not plots.exists() or not any(plots.iterdir())
+
+
+@pytest.mark.parametrize('args', [
+    ['simulate', '--duration', '0.1', '--quiet', '--out', '{blocked}/bag'],
+    ['plot', '{golden}', '--out', '{blocked}/plots'],
+    ['validate', '{golden}', '--plots', '{blocked}/plots'],
+])
+def test_an_output_under_a_file_is_one_line(tmp_path: Path, args: list[str]) -> None:
+    """An output path that cannot be made (a file where a directory should be): exit 2, one line naming it."""
+    from crane_wind_sim.bag.shipped import GOLDEN_BAGS
+    from crane_wind_sim.resources import share_path
+
+    blocked = tmp_path / 'afile'
+    blocked.write_text('')
+    golden = share_path('bags', GOLDEN_BAGS['paper-wind-tunnel'])
+    result = run_cli([a.format(blocked=blocked, golden=golden) for a in args])
+    assert result.returncode == 2, result.stderr
+    assert one_line(result.stderr).startswith(f'crane-wind-sim: error: {blocked}'), result.stderr
+    assert 'Traceback' not in result.stderr
