@@ -127,6 +127,7 @@ async def _watch(
         assert info['op'] == 'serverInfo'
         channels: dict[str, dict] = {}
         while not set(watched) <= set(channels):
+            assert time.monotonic() < deadline, f'not advertised within {timeout:g} s: {sorted(set(watched) - set(channels))}'
             msg = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
             assert isinstance(msg, str)
             doc = json.loads(msg)
@@ -139,6 +140,8 @@ async def _watch(
         topic_of = {i: t for t, i in ids.items()}
         got: dict[str, list] = {t: [] for t in watched}
         while any(len(got[t]) < (1 if t == '/tf_static' else want) for t in watched):
+            assert time.monotonic() < deadline, (
+                f'within {timeout:g} s: ' + ', '.join(f'{t} {len(v)}' for t, v in got.items()))
             msg = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
             if isinstance(msg, str):
                 continue  # more advertisements
