@@ -46,7 +46,7 @@ from .load import (
     project,
 )
 from .params import JOINT_NAMES, SimParams
-from .rotation import bryant_to_quat, quat_to_bryant, quat_to_matrix
+from .rotation import bryant_to_quat, matrix_to_bryant, quat_to_bryant, quat_to_matrix
 from .stepper import Integrator, check, integrate, make_integrator
 
 Vec3 = tuple[float, float, float]
@@ -235,18 +235,8 @@ S_JOINT_POSITIONS, S_JOINT_VELOCITIES, S_CONSTRAINT, S_SLACK, S_BODY_VELOCITY = 
 SNAPSHOT_SIZE = 46
 
 
-@jit
-def _bryant(r: tuple) -> tuple:
-    """rotation.matrix_to_bryant, compiled (the same operations)."""
-    s = max(-1.0, min(1.0, r[0][2]))
-    theta = math.asin(s)
-    if abs(s) < 1.0 - 1e-12:
-        psi = math.atan2(-r[1][2], r[2][2])
-        phi = math.atan2(-r[0][1], r[0][0])
-    else:
-        psi = math.atan2(r[2][1], r[1][1])
-        phi = 0.0
-    return psi, theta, phi
+_bryant = jit(matrix_to_bryant)
+"""rotation.matrix_to_bryant, compiled for snapshot_rows (the same function, so the same operations)."""
 
 
 @jit
