@@ -240,6 +240,73 @@ _bryant = jit(matrix_to_bryant)
 
 
 @jit
+def _fill_row(
+    y: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray, winds: np.ndarray,
+    consts: np.ndarray, pivot_radius: float, pivot_height: float, tip_anemometer: bool, rigid: bool,
+    row: np.ndarray,
+) -> None:
+    """Fill row (layout S_*) with what Simulation.snapshot() shows after a tick (the same operations).
+
+    y is the state after the tick; qs, qds, accs the joints' positions, velocities and last
+    accelerations; winds the wind in force over it.
+    """
+    q = np.empty(4)
+    qd = np.empty(4)
+    acc = np.empty(4)
+    for j in range(4):
+        # Simulation._ends at tau = 0, written out as it is there.
+        q[j] = qs[j] + qds[j] * 0.0 + 0.5 * accs[j] * 0.0 * 0.0
+        qd[j] = qds[j] + accs[j] * 0.0
+        acc[j] = accs[j]
+    tip, tip_v, tip_a = boom_tip(q, qd, acc, pivot_radius, pivot_height)
+    ends = np.empty(ENDS_SIZE)
+    for i in range(3):
+        ends[i] = tip[i]
+        ends[3 + i] = tip_v[i]
+        ends[6 + i] = tip_a[i]
+    ends[9] = q[3]
+    ends[10] = qd[3]
+    ends[11] = acc[3]
+    wind = np.empty(3)
+    if tip_anemometer:
+        scale = tip_reading_scale(tip[2], consts)
+        for i in range(3):
+            wind[i] = scale * winds[i]
+    else:
+        for i in range(3):
+            wind[i] = winds[i]
+    _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
+    for i in range(3):
+        row[S_POSITION + i] = y[i]
+        row[S_VELOCITY + i] = y[3 + i]
+        row[S_ANGULAR + i] = y[10 + i]
+        row[S_ROPE_FORCE + i] = -tension * u[i]
+        row[S_HOOK + i] = tip[i] + dist * u[i]
+        row[S_TIP + i] = tip[i]
+        row[S_WIND + i] = air[i]
+        row[S_WIND_FORCE + i] = force[i]
+    for i in range(4):
+        row[S_ORIENTATION + i] = y[6 + i]
+        row[S_JOINT_POSITIONS + i] = qs[i]
+        row[S_JOINT_VELOCITIES + i] = qds[i]
+    r = quat_to_matrix((y[6], y[7], y[8], y[9]))
+    psi, theta, phi = _bryant(r)
+    row[S_BRYANT] = psi
+    row[S_BRYANT + 1] = theta
+    row[S_BRYANT + 2] = phi
+    row[S_TENSION] = tension
+    row[S_AREA] = area
+    row[S_CONSTRAINT] = dist - ends[9]
+    slack = tension < 0.0 if rigid else dist <= ends[9]
+    row[S_SLACK] = 1.0 if slack else 0.0
+    v0, v1, v2 = y[3], y[4], y[5]
+    # interface.body_velocity: R^T v.
+    row[S_BODY_VELOCITY] = r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2
+    row[S_BODY_VELOCITY + 1] = r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2
+    row[S_BODY_VELOCITY + 2] = r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2
+
+
+@jit
 def snapshot_rows(
     ys: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray, winds: np.ndarray,
     consts: np.ndarray, pivot_radius: float, pivot_height: float, tip_anemometer: bool, rigid: bool,
@@ -247,62 +314,73 @@ def snapshot_rows(
 ) -> None:
     """Fill out[k] (layout S_*) with what Simulation.snapshot() shows after tick k (the same operations)."""
     for k in range(ys.shape[0]):
-        y = ys[k]
-        q = np.empty(4)
-        qd = np.empty(4)
-        acc = np.empty(4)
-        for j in range(4):
-            # Simulation._ends at tau = 0, written out as it is there.
-            q[j] = qs[k, j] + qds[k, j] * 0.0 + 0.5 * accs[k, j] * 0.0 * 0.0
-            qd[j] = qds[k, j] + accs[k, j] * 0.0
-            acc[j] = accs[k, j]
-        tip, tip_v, tip_a = boom_tip(q, qd, acc, pivot_radius, pivot_height)
-        ends = np.empty(ENDS_SIZE)
-        for i in range(3):
-            ends[i] = tip[i]
-            ends[3 + i] = tip_v[i]
-            ends[6 + i] = tip_a[i]
-        ends[9] = q[3]
-        ends[10] = qd[3]
-        ends[11] = acc[3]
-        wind = np.empty(3)
-        if tip_anemometer:
-            scale = tip_reading_scale(tip[2], consts)
-            for i in range(3):
-                wind[i] = scale * winds[k, i]
-        else:
-            for i in range(3):
-                wind[i] = winds[k, i]
-        _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
-        row = out[k]
-        for i in range(3):
-            row[S_POSITION + i] = y[i]
-            row[S_VELOCITY + i] = y[3 + i]
-            row[S_ANGULAR + i] = y[10 + i]
-            row[S_ROPE_FORCE + i] = -tension * u[i]
-            row[S_HOOK + i] = tip[i] + dist * u[i]
-            row[S_TIP + i] = tip[i]
-            row[S_WIND + i] = air[i]
-            row[S_WIND_FORCE + i] = force[i]
-        for i in range(4):
-            row[S_ORIENTATION + i] = y[6 + i]
-            row[S_JOINT_POSITIONS + i] = qs[k, i]
-            row[S_JOINT_VELOCITIES + i] = qds[k, i]
-        r = quat_to_matrix((y[6], y[7], y[8], y[9]))
-        psi, theta, phi = _bryant(r)
-        row[S_BRYANT] = psi
-        row[S_BRYANT + 1] = theta
-        row[S_BRYANT + 2] = phi
-        row[S_TENSION] = tension
-        row[S_AREA] = area
-        row[S_CONSTRAINT] = dist - ends[9]
-        slack = tension < 0.0 if rigid else dist <= ends[9]
-        row[S_SLACK] = 1.0 if slack else 0.0
-        v0, v1, v2 = y[3], y[4], y[5]
-        # interface.body_velocity: R^T v.
-        row[S_BODY_VELOCITY] = r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2
-        row[S_BODY_VELOCITY + 1] = r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2
-        row[S_BODY_VELOCITY + 2] = r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2
+        _fill_row(ys[k], qs[k], qds[k], accs[k], winds[k], consts, pivot_radius, pivot_height, tip_anemometer,
+                  rigid, out[k])
+
+
+# Layout of live_tick's arrays.
+L_DT, L_RTOL, L_ATOL, L_MAX_STEPS, L_MASS, L_JX, L_JY, L_JZ, L_BOUND = 0, 1, 2, 3, 4, 5, 6, 7, 8
+L_PIVOT_RADIUS, L_PIVOT_HEIGHT, L_TIP, L_RIGID, SETUP_SIZE = 9, 10, 11, 12, 13
+"""setup: the tick length, error control and step budget, the divergence guard, the row's geometry."""
+O_H, O_PIECES, O_ACCEPTED, O_REJECTED, O_EVALS, O_T, O_H_AT, O_ERR, OUT_SIZE = 0, 1, 2, 3, 4, 5, 6, 7, 8
+"""out: the step to try first (in; 0: estimate it) and next (out), the tick's statistics, where a failure was."""
+ROW_NOT_FINITE = -2
+"""live_tick status: the tick is done but its row holds a number that is not finite."""
+
+
+@jit
+def live_tick(
+    y: np.ndarray, joints: np.ndarray, modes: np.ndarray, held: np.ndarray, limits: np.ndarray,
+    args: np.ndarray, consts: np.ndarray, setup: np.ndarray, out: np.ndarray, y_next: np.ndarray,
+    row: np.ndarray,
+) -> int:
+    """One tick of Simulation.advance() and the snapshot row after it, in one compiled call.
+
+    What run_ticks does for one tick, then snapshot_rows for it: the same operations, so the same
+    numbers to the last bit, for the node's per-tick path.
+
+    Args:
+        y: The load's state at the tick's start (read).
+        joints: (3, 4): the joints' positions, velocities and last accelerations; the new ones
+            replace them when the tick is done.
+        modes: Per joint as compiled_tick takes them; held: their values, then the wind (3).
+        limits, args: As compiled_tick's (args' wind is set from held).
+        consts: The load model's constants; setup: layout L_*; out: layout O_*.
+        y_next: The state after the tick (also when the divergence guard refuses it).
+        row: The snapshot row after the tick (layout S_*), filled when it is done.
+
+    Returns:
+        0 (done), ROW_NOT_FINITE (done, but the row holds a non-finite number), a stepper status
+        (out says where) or DIVERGED; on a failure joints and out's statistics are left as they were.
+    """
+    for i in range(3):
+        args[A_WIND + i] = held[4 + i]
+    values = held[:4]
+    y_new, x, v, a, h_new, pieces, accepted, rejected, evals, status, t_at, h_at, err = compiled_tick(
+        y, joints[0], joints[1], modes, values, limits, args, setup[L_DT], out[O_H], setup[L_RTOL],
+        setup[L_ATOL], int(setup[L_MAX_STEPS]))
+    y_next[:] = y_new
+    if status != 0:
+        out[O_T] = t_at
+        out[O_H_AT] = h_at
+        out[O_ERR] = err
+        return status
+    if not _state_ok(y_new, setup[L_MASS], setup[L_JX], setup[L_JY], setup[L_JZ], setup[L_BOUND]):
+        return DIVERGED
+    joints[0] = x
+    joints[1] = v
+    joints[2] = a
+    out[O_H] = h_new
+    out[O_PIECES] = pieces
+    out[O_ACCEPTED] = accepted
+    out[O_REJECTED] = rejected
+    out[O_EVALS] = evals
+    _fill_row(y_new, x, v, a, held[4:7], consts, setup[L_PIVOT_RADIUS], setup[L_PIVOT_HEIGHT],
+              setup[L_TIP] != 0.0, setup[L_RIGID] != 0.0, row)
+    for i in range(row.size):
+        if not math.isfinite(row[i]):
+            return ROW_NOT_FINITE
+    return 0
 
 
 def snapshot_of_row(time_ns: int, row: np.ndarray) -> Snapshot:
@@ -550,6 +628,27 @@ def _check_finite(what: str, values: tuple[float, ...]) -> None:
             raise InputError(msg)
 
 
+@dataclass
+class _Live:
+    """advance_row's arrays, made once per parameters: live_tick's arguments."""
+
+    applied: Applied | None
+    """What modes and held hold."""
+    modes: np.ndarray
+    held: np.ndarray
+    joints: np.ndarray
+    args: np.ndarray
+    setup: np.ndarray
+    out: np.ndarray
+    y_next: np.ndarray
+    q: list[float] | None = None
+    """The joint positions joints holds (the list the last live tick made)..."""
+    qd: list[float] | None = None
+    """... and velocities."""
+    h: float = 0.0
+    """The step out holds to try first."""
+
+
 class Simulation:
     """The crane, the rope and the load, advanced one fixed tick at a time."""
 
@@ -613,6 +712,9 @@ class Simulation:
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits]
         )
         self._max_velocity = [lim.max_velocity for lim in params.crane.limits]
+        self._applied_cache: tuple[int, int, int | None, Applied] | None = None
+        """(inputs set, sim time, time to look again or None, applied()) of the last applied()."""
+        self._live: _Live | None = None
 
     def reset(self) -> None:
         """Return to the initial state at time 0, with no inputs held."""
@@ -624,6 +726,7 @@ class Simulation:
         self._wind: Vec3 = (0.0, 0.0, 0.0)
         self._wind_time_ns: int | None = None
         self._inputs_set = 0
+        self._applied_cache = None
         self._h: float | None = None
         self._stats = TickStats(0, 0, 0, 0)
         self._now: tuple[tuple[float, ...], Vec3] | None = None
@@ -727,11 +830,22 @@ class Simulation:
         )
 
     def applied(self) -> Applied:
-        """Return what the next tick feeds the physics from the held inputs (see Applied)."""
-        modes, values, wind, _ = self._held()
+        """Return what the next tick feeds the physics from the held inputs (see Applied).
+
+        The same object again while nothing can have changed it: no input set since, and no
+        held input come of age to go stale (the times plan_ticks looks again at).
+        """
+        cache = self._applied_cache
+        now = self._time_ns
+        if (cache is not None and cache[0] == self._inputs_set and cache[1] <= now
+                and (cache[2] is None or now < cache[2])):
+            return cache[3]
+        modes, values, wind, recheck = self._held()
         velocity = tuple(math.nan if m == POSITION else v if m == VELOCITY else 0.0 for m, v in zip(modes, values))
         position = tuple(v if m == POSITION else math.nan for m, v in zip(modes, values))
-        return Applied(velocity, position, wind)
+        applied = Applied(velocity, position, wind)
+        self._applied_cache = (self._inputs_set, now, recheck, applied)
+        return applied
 
     def _wind_in_force(self, status: InputStatus) -> Vec3:
         if status.wind_stale and self._params.inputs.wind_stale_policy == 'zero':
@@ -751,7 +865,7 @@ class Simulation:
         The held wind (after the stale policy) if the anemometer is on the tip or there is no
         profile; with a fixed anemometer, the power law from its height to the tip's.
         """
-        wind = self._wind_in_force(self.input_status())
+        wind = self.applied().wind  # the held wind after the stale policy
         aero = self._params.aero
         if aero.profile != 'power_law' or aero.anemometer_mount == 'boom_tip':
             return wind
@@ -828,6 +942,90 @@ class Simulation:
         self._time_ns += dt_ns
         self._stats = TickStats(pieces, accepted, rejected, evaluations)
         self._now = (acc, wind)
+
+    def advance_row(self, row: np.ndarray, applied: Applied | None = None) -> bool:
+        """advance(), and the snapshot row after the tick into row, in one compiled call.
+
+        The node's per-tick path: the same numbers as advance() and then snapshot() (a snapshot
+        row, layout S_*; snapshot_of_row gives that Snapshot), at a fraction of the cost.
+
+        Args:
+            row: (SNAPSHOT_SIZE,) float64, filled when the tick is done.
+            applied: As for step(); None: self.applied().
+
+        Returns:
+            Whether every number of the row is finite (the tick is done either way).
+
+        Raises:
+            IntegrationError: As advance(); the state is then left as it was.
+        """
+        live = self._live if self._live is not None else self._make_live()
+        if applied is None:
+            applied = self.applied()
+        if applied is not live.applied:
+            modes, values = command_arrays(applied)
+            live.modes[:] = modes
+            live.held[:4] = values
+            live.held[4:] = applied.wind
+            live.applied = applied
+        joints, out = live.joints, live.out
+        if self._q is not live.q or self._qd is not live.qd:  # set by another path since the last live tick
+            joints[0] = self._q
+            joints[1] = self._qd
+        h = 0.0 if self._h is None else self._h
+        if h != live.h:
+            out[O_H] = h
+        try:
+            status = live_tick(self._y, joints, live.modes, live.held, self._limits, live.args, self._model.consts,
+                               live.setup, out, live.y_next, row)
+        except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
+            msg = f'the integrator divided by zero in the tick at t = {self._time_ns * 1e-9:.6g} s'
+            raise IntegrationError(msg) from None
+        if status > 0:
+            integ = self._params.integrator
+            check(status, self._time_ns * 1e-9 + out[O_T], out[O_H_AT], out[O_ERR], integ.max_steps_per_tick)
+        dt_ns = self._params.integrator.dt_ns
+        if status == DIVERGED:
+            check_state(live.y_next, self._params.load.mass, self._model.inertia, self._energy_bound,
+                        (self._time_ns + dt_ns) * 1e-9)
+        if status > 0 or status == DIVERGED:  # what check and check_state raise for; never reached
+            msg = f'tick status {status} at t = {self._time_ns * 1e-9:.9g} s'
+            raise IntegrationError(msg)
+        self._y, live.y_next = live.y_next, self._y
+        q, qd, acc = joints.tolist()
+        o = out.tolist()
+        self._q = live.q = q
+        self._qd = live.qd = qd
+        self._h = live.h = o[O_H]
+        self._time_ns += dt_ns
+        self._stats = TickStats(int(o[O_PIECES]), int(o[O_ACCEPTED]), int(o[O_REJECTED]), int(o[O_EVALS]))
+        self._now = (tuple(acc), applied.wind)
+        return status != ROW_NOT_FINITE
+
+    def _make_live(self) -> _Live:
+        """Return advance_row's arrays for the parameters in force."""
+        if self._integrate is not integrate:
+            msg = 'advance_row needs the default integrator (stepper.integrate)'
+            raise ValueError(msg)
+        p = self._params
+        integ = p.integrator
+        setup = np.zeros(SETUP_SIZE)
+        setup[L_DT] = integ.dt_ns * 1e-9
+        setup[L_RTOL] = integ.rtol
+        setup[L_ATOL] = integ.atol
+        setup[L_MAX_STEPS] = integ.max_steps_per_tick
+        setup[L_MASS] = p.load.mass
+        setup[L_JX], setup[L_JY], setup[L_JZ] = self._model.inertia
+        setup[L_BOUND] = self._energy_bound
+        setup[L_PIVOT_RADIUS] = p.crane.pivot_radius
+        setup[L_PIVOT_HEIGHT] = p.crane.pivot_height
+        setup[L_TIP] = float(self._tip_anemometer)
+        setup[L_RIGID] = float(self._model.rigid)
+        self._live = _Live(
+            None, np.zeros(len(JOINT_NAMES), dtype=np.int64), np.zeros(len(JOINT_NAMES) + 3),
+            np.zeros((3, len(JOINT_NAMES))), self._args(), setup, np.zeros(OUT_SIZE), np.empty(STATE_SIZE),
+        )
+        return self._live
 
     def _args(self) -> np.ndarray:
         """Return a piece's argument array with the constants, the crane and the tip flag filled in."""

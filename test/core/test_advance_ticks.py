@@ -9,7 +9,7 @@ import pytest
 
 from crane_wind_sim import config
 from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
-from crane_wind_sim.core.simulation import snapshot_of_row
+from crane_wind_sim.core.simulation import SNAPSHOT_SIZE, snapshot_of_row
 from crane_wind_sim.scenarios import SCENARIOS
 
 
@@ -101,3 +101,68 @@ def test_step_budget_is_the_per_tick_error() -> None:
     with pytest.raises(IntegrationError) as got:
         Simulation(params).advance_many(5)
     assert str(got.value) == str(ref.value)
+
+
+@pytest.mark.parametrize('overrides', [
+    (),
+    ('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25'),
+    ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
+    ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
+])
+def test_the_live_path_equals_advance_and_snapshot_to_the_bit(overrides: tuple[str, ...]) -> None:
+    """advance_row: each tick's state, row and statistics are those of advance() and snapshot(); applied() with them."""
+    params = _params(*overrides)
+    ref, sim = Simulation(params), Simulation(params)
+    row = np.empty(SNAPSHOT_SIZE)
+    for k in range(600):
+        _inputs(k, ref)
+        _inputs(k, sim)
+        assert sim.applied() == ref.applied()
+        if k == 400:  # a parameter change between ticks: the live arrays follow it
+            changed = _params(*overrides, 'integrator.rtol:=1e-5')
+            ref.set_params(changed)
+            sim.set_params(changed)
+        ref.advance(ref.applied())
+        assert sim.advance_row(row) is True
+        np.testing.assert_array_equal(sim.state, ref.state)
+        assert snapshot_of_row(sim.time_ns, row) == ref.snapshot() == sim.snapshot()
+        assert sim.last_tick == ref.last_tick
+        assert sim.joints == ref.joints
+
+
+def test_applied_is_the_same_object_until_an_input_or_its_age_changes_it() -> None:
+    """applied() is looked at again when an input is set and when a held input comes of age, not each tick."""
+    params = _params('commands.timeout:=0.25')
+    sim = Simulation(params)
+    row = np.empty(SNAPSHOT_SIZE)
+    first = sim.applied()
+    sim.advance_row(row)
+    assert sim.applied() is first
+    sim.command_velocity('slew', 0.1)
+    moving = sim.applied()
+    assert moving is not first and moving.velocity[0] == 0.1
+    ticks = 0
+    while sim.applied().velocity[0] == 0.1:
+        sim.advance_row(row)
+        ticks += 1
+    # Stale once older than 0.25 s: after 26 ticks of 0.01 s (an age of exactly 0.25 s is not stale).
+    assert ticks == 26 and sim.applied().velocity[0] == 0.0
+    sim.reset()
+    assert sim.applied().velocity[0] == 0.0
+
+
+def test_the_live_path_fails_as_advance_does() -> None:
+    """A divergence and a spent step budget: the same errors as advance(), the state left at the tick's start."""
+    row = np.empty(SNAPSHOT_SIZE)
+    for overrides, error in [(('initial.angular_velocity:=[0.0, 0.0, 10000.0]',), DivergenceError),
+                             (('integrator.max_steps_per_tick:=1',), IntegrationError)]:
+        params = _params(*overrides)
+        with pytest.raises(error) as ref:
+            Simulation(params).advance()
+        sim = Simulation(params)
+        before = sim.state
+        with pytest.raises(error) as got:
+            sim.advance_row(row)
+        assert str(got.value) == str(ref.value)
+        assert sim.time_ns == 0
+        np.testing.assert_array_equal(sim.state, before)
