@@ -6,6 +6,8 @@ output has a fixed layout once its frame ids are fixed: constant bytes (strings,
 lengths, zero covariances, padding) between runs of numbers. OutputEncoder works that layout
 out once and then packs each message with one struct call per run. The bytes are those of
 interface.serialize(interface.output_messages(...)[key]), byte for byte (test/test_cdr.py).
+pack_rows packs one output for a block of snapshot rows (offline); RowPacker packs the outputs
+of one snapshot row into buffers that are kept, in one compiled call (the node's ticks).
 TfEncoder does the same for /tf and /tf_static (frames.py), with a stamp in every transform.
 
 CDR as ROS 2 writes it: a 4-byte encapsulation header (little endian), then each field aligned
@@ -22,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .core import JOINT_NAMES, Snapshot
+from .core.jit import jit
 from .core.simulation import (
     S_ANGULAR,
     S_AREA,
@@ -104,6 +107,21 @@ class _Layout:
         self._offset += run.size
         return self
 
+    def template(self) -> tuple[bytes, list[int]]:
+        """Return the message's bytes with every run 0, and the byte offset of each run in them.
+
+        The bytes start with the encapsulation header and, if stamped, the stamp (0).
+        """
+        parts = [ENCAPSULATION, bytes(8) if self.stamped else b'']
+        offsets = []
+        size = len(ENCAPSULATION) + (8 if self.stamped else 0)
+        for const, run in zip(self.consts, self.runs, strict=True):
+            parts += [const, bytes(run.size)]
+            offsets.append(size + len(const))
+            size += len(const) + run.size
+        parts.append(bytes(self._const))
+        return b''.join(parts), offsets
+
     def encoder(self) -> Callable[[int, tuple[tuple[float, ...], ...]], bytes]:
         """Return encode(time_ns, runs) -> the message's CDR bytes."""
         consts = [*self.consts, bytes(self._const)]
@@ -176,8 +194,6 @@ class OutputEncoder:
         """Work out every output's layout for these frame ids."""
         self.frame_id = frame_id
         self.load_frame_id = load_frame_id
-        vector = _header(frame_id).doubles(3).encoder()
-        wrench = _header(frame_id).doubles(3).zeros(3).encoder()
         self._layouts = {
             'pose': _header(frame_id).doubles(7),
             'odom': _header(frame_id).string(load_frame_id).doubles(7).zeros(36).doubles(6).zeros(36),
@@ -191,18 +207,7 @@ class OutputEncoder:
             'effective_area': _Layout(stamped=False).doubles(1),
         }
         self._packers = {key: layout.packer() for key, layout in self._layouts.items()}
-        self._encoders = {
-            'pose': _header(frame_id).doubles(7).encoder(),
-            'odom': _header(frame_id).string(load_frame_id).doubles(7).zeros(36).doubles(6).zeros(36).encoder(),
-            'bryant_angles': vector,
-            'tension': wrench,
-            'joint_states': _header('').strings(JOINT_NAMES)
-            .uint32(4).doubles(4).uint32(4).doubles(4).uint32(4).doubles(4).encoder(),
-            'boom_tip': vector,
-            'wind': vector,
-            'wind_force': wrench,
-            'effective_area': _Layout(stamped=False).doubles(1).encoder(),
-        }
+        self._encoders = {key: layout.encoder() for key, layout in self._layouts.items()}
 
     def encode(self, snap: Snapshot, key: str) -> bytes:
         """Return the CDR bytes of output key (an interface.OUTPUTS key) for a snapshot."""
@@ -226,29 +231,95 @@ class OutputEncoder:
 
         Row k's bytes are encode() of the snapshot of rows[k] at times_ns[k], byte for byte.
         """
-        if key in {'pose', 'odom'}:
-            pose = rows[:, [S_POSITION, S_POSITION + 1, S_POSITION + 2, S_ORIENTATION + 1, S_ORIENTATION + 2,
-                            S_ORIENTATION + 3, S_ORIENTATION]]
-            if key == 'pose':
-                return self._packers[key](times_ns, (pose,))
-            twist = rows[:, [S_BODY_VELOCITY, S_BODY_VELOCITY + 1, S_BODY_VELOCITY + 2, S_ANGULAR, S_ANGULAR + 1,
-                             S_ANGULAR + 2]]
-            return self._packers[key](times_ns, (pose, twist))
-        if key == 'joint_states':
-            effort = np.zeros((rows.shape[0], 4))
-            effort[:, 3] = rows[:, S_TENSION]
-            return self._packers[key](times_ns, (rows[:, S_JOINT_POSITIONS:S_JOINT_POSITIONS + 4],
-                                                 rows[:, S_JOINT_VELOCITIES:S_JOINT_VELOCITIES + 4], effort))
-        if key == 'effective_area':
-            return self._packers[key](times_ns, (rows[:, S_AREA:S_AREA + 1],))
-        start = _ROW_VECTORS[key]
-        return self._packers[key](times_ns, (rows[:, start:start + 3],))
+        runs = []
+        for columns in ROW_COLUMNS[key]:
+            taken = rows[:, [max(c, 0) for c in columns]]
+            for i, c in enumerate(columns):
+                if c == ZERO:
+                    taken[:, i] = 0.0
+            runs.append(taken)
+        return self._packers[key](times_ns, runs)
+
+    def row_packer(self, keys: Sequence[str]) -> RowPacker:
+        """Return a RowPacker of these outputs (interface.OUTPUTS keys), in this order."""
+        return RowPacker([(self._layouts[key], ROW_COLUMNS[key]) for key in keys])
 
 
-_ROW_VECTORS = {
-    'bryant_angles': S_BRYANT, 'tension': S_ROPE_FORCE, 'boom_tip': S_TIP, 'wind': S_WIND, 'wind_force': S_WIND_FORCE,
+ZERO = -1
+"""In ROW_COLUMNS: a number that is always 0.0."""
+ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {
+    'pose': ((S_POSITION, S_POSITION + 1, S_POSITION + 2,
+              S_ORIENTATION + 1, S_ORIENTATION + 2, S_ORIENTATION + 3, S_ORIENTATION),),
+    'odom': ((S_POSITION, S_POSITION + 1, S_POSITION + 2,
+              S_ORIENTATION + 1, S_ORIENTATION + 2, S_ORIENTATION + 3, S_ORIENTATION),
+             (S_BODY_VELOCITY, S_BODY_VELOCITY + 1, S_BODY_VELOCITY + 2, S_ANGULAR, S_ANGULAR + 1, S_ANGULAR + 2)),
+    'bryant_angles': ((S_BRYANT, S_BRYANT + 1, S_BRYANT + 2),),
+    'tension': ((S_ROPE_FORCE, S_ROPE_FORCE + 1, S_ROPE_FORCE + 2),),
+    'joint_states': (tuple(range(S_JOINT_POSITIONS, S_JOINT_POSITIONS + 4)),
+                     tuple(range(S_JOINT_VELOCITIES, S_JOINT_VELOCITIES + 4)),
+                     (ZERO, ZERO, ZERO, S_TENSION)),
+    'boom_tip': ((S_TIP, S_TIP + 1, S_TIP + 2),),
+    'wind': ((S_WIND, S_WIND + 1, S_WIND + 2),),
+    'wind_force': ((S_WIND_FORCE, S_WIND_FORCE + 1, S_WIND_FORCE + 2),),
+    'effective_area': ((S_AREA,),),
 }
-"""Where each vector output starts in a snapshot row."""
+"""Which snapshot-row column (Simulation.snapshots) fills each number of each run of doubles of an output."""
+
+
+@jit
+def _scatter(row: np.ndarray, sec: int, nanosec: int, f64: np.ndarray, u32: np.ndarray, moves: np.ndarray,
+             stamps: np.ndarray) -> None:
+    """f64[moves[0, i]] = row[moves[1, i]] for each i; the stamp (sec, nanosec) at each u32 index of stamps."""
+    for i in range(moves.shape[1]):
+        f64[moves[0, i]] = row[moves[1, i]]
+    for i in range(stamps.size):
+        u32[stamps[i]] = sec
+        u32[stamps[i] + 1] = nanosec
+
+
+class RowPacker:
+    """The CDR bytes of several outputs, packed from a snapshot row into buffers that are kept.
+
+    The node's per-tick path: pack(time_ns, row) writes every message in one compiled call
+    (only the stamps and the numbers change; the rest of each message is written once), into
+    one bytearray a message, which an rclpy publisher takes as it is (Publisher.publish_raw
+    copies it). The bytes are those of OutputEncoder.encode, byte for byte (test/test_cdr.py).
+    """
+
+    def __init__(self, layouts: Sequence[tuple[_Layout, tuple[tuple[int, ...], ...]]]) -> None:
+        """Lay the messages out: each a layout and, per run of doubles, the row's columns that fill it."""
+        regions, moves, stamps = [], [], []
+        size = 0
+        for layout, columns in layouts:
+            size += -(size + 4) % 8  # each message at 4 mod 8: its doubles are then 8-aligned (CDR aligns from byte 4)
+            template, offsets = layout.template()
+            regions.append((size, template))
+            if layout.stamped:
+                stamps.append((size + 4) // 4)
+            for offset, run in zip(offsets, columns, strict=True):
+                for i, c in enumerate(run):
+                    if c != ZERO:
+                        moves.append(((size + offset) // 8 + i, c))
+            size += len(template)
+        self._buffer = np.zeros(-(-size // 8), dtype=np.float64)
+        raw = self._buffer.view(np.uint8)
+        for start, template in regions:
+            raw[start:start + len(template)] = np.frombuffer(template, dtype=np.uint8)
+        self._u32 = self._buffer.view(np.uint32)
+        self._moves = np.array(moves, dtype=np.int64).T.copy() if moves else np.zeros((2, 0), dtype=np.int64)
+        self._stamps = np.array(stamps, dtype=np.int64)
+        view = memoryview(raw.data)
+        self._views = [view[start:start + len(template)] for start, template in regions]
+        self.messages = [bytearray(template) for _, template in regions]
+        """The messages' bytes after the last pack(), one bytearray an output, in the order given."""
+
+    def pack(self, time_ns: int, row: np.ndarray) -> list[bytearray]:
+        """Write the messages of a snapshot row at time_ns into self.messages; return them."""
+        sec, nanosec = divmod(time_ns, 1_000_000_000)
+        _scatter(row, sec, nanosec, self._buffer, self._u32, self._moves, self._stamps)
+        for message, view in zip(self.messages, self._views):
+            message[:] = view
+        return self.messages
 
 _VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
     'bryant_angles': lambda s: s.bryant_angles,
@@ -257,6 +328,19 @@ _VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
     'wind': lambda s: s.wind,
     'wind_force': lambda s: s.wind_force,
 }
+
+
+class ClockPacker:
+    """The CDR bytes of rosgraph_msgs/msg/Clock, packed into one bytearray that is kept (as RowPacker's)."""
+
+    def __init__(self) -> None:
+        """Start with the time 0."""
+        self.message = bytearray(ENCAPSULATION + _STAMP.pack(0, 0))
+
+    def pack(self, time_ns: int) -> bytearray:
+        """Write the clock at time_ns into self.message; return it."""
+        _STAMP.pack_into(self.message, len(ENCAPSULATION), *divmod(time_ns, 1_000_000_000))
+        return self.message
 
 
 class TfEncoder:

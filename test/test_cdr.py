@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config, frames
-from crane_wind_sim.cdr import InputEncoder, OutputEncoder, TfEncoder
+from crane_wind_sim.cdr import ClockPacker, InputEncoder, OutputEncoder, TfEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
 from crane_wind_sim.core.simulation import (
     S_ANGULAR,
@@ -216,6 +216,19 @@ def test_packed_rows_are_the_encoder_s_bytes(snaps, frame_id, load_frame_id) -> 
         assert [p.tobytes() for p in packed] == [encoder.encode(s, key) for s in snaps], key
 
 
+@settings(max_examples=100, deadline=None)
+@given(st.lists(snapshots, min_size=1, max_size=4), ascii_frames, ascii_frames,
+       st.lists(st.sampled_from(sorted(OUTPUTS)), min_size=1, unique=True))
+def test_row_packer_gives_the_encoder_s_bytes(snaps, frame_id, load_frame_id, keys) -> None:
+    """A RowPacker of any outputs, in any order, packed again and again: each time encode()'s bytes."""
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
+    packer = encoder.row_packer(keys)
+    for snap in snaps:
+        got = packer.pack(snap.time_ns, _row(snap))
+        assert got is packer.messages and all(isinstance(m, bytearray) for m in got)
+        assert [bytes(m) for m in got] == [encoder.encode(snap, key) for key in keys]
+
+
 _T = TYPESTORE.types
 stamps = st.builds(_T['builtin_interfaces/msg/Time'], sec=st.integers(-2**31, 2**31 - 1),
                    nanosec=st.integers(0, 2**32 - 1))
@@ -242,3 +255,13 @@ def test_input_encoder_matches_rosbags(messages) -> None:
     encoder = InputEncoder()
     for key, msg in messages + messages:  # the second time from the cached layouts
         assert encoder.encode(key, msg) == serialize(msg), key
+
+
+@given(st.integers(0, 2**31 * 10**9 - 1))
+def test_clock_packer_matches_rosbags(time_ns) -> None:
+    """/clock's bytes, packed again into the same bytearray, are rosbags' serialisation of the Clock."""
+    packer = ClockPacker()
+    clock = _T['rosgraph_msgs/msg/Clock'](clock=_T['builtin_interfaces/msg/Time'](
+        sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000))
+    assert packer.pack(time_ns) is packer.message
+    assert bytes(packer.message) == serialize(clock)
