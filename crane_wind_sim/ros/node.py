@@ -5,6 +5,10 @@ messages (interface.deserialize) and queue them. Each tick (the steady-clock tim
 call in lockstep) applies the pending parameter changes, then every queued input in arrival order
 (as the offline simulator applies, before a tick, every input whose time has come), steps the
 core once by the fixed dt = 1/rate_hz, and publishes the outputs' CDR bytes, stamped in sim time.
+A tick is one compiled call for the physics and its snapshot row (Simulation.advance_row) and one
+for the bytes of every output taken (cdr.RowPacker); the Snapshot is made only when asked for
+(diagnostics, markers, TF). On a VM every wake-up starts with cold caches, so what a tick touches
+costs more than what it computes: it touches as little as it can.
 
 Timing. The ticks run in a thread of their own (loop.py), not on an executor timer: the
 executor's thread serves messages, services, parameters and diagnostics. One lock keeps a tick
@@ -36,6 +40,7 @@ from collections.abc import Iterator
 from functools import partial
 from typing import Any
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock
@@ -58,7 +63,7 @@ from ..core import (
     Snapshot,
     safety,
 )
-from ..core.simulation import MIN_TIP_HEIGHT
+from ..core.simulation import MIN_TIP_HEIGHT, SNAPSHOT_SIZE, snapshot_of_row
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, tf, wind
 from .diagnostics import Counts, TopicCounter
@@ -153,6 +158,12 @@ class CraneSimNode(Node):
         self._frame_id: str = values['frame_id']
         self._load_frame_id: str = values['load_frame_id']
         self._encoder = cdr.OutputEncoder(frame_id=self._frame_id, load_frame_id=self._load_frame_id)
+        self._packer = self._encoder.row_packer(())
+        self._clock_packer = cdr.ClockPacker()
+        self._row = np.empty(SNAPSHOT_SIZE)
+        """The snapshot row of the last good tick (what _last_snapshot() shows once a tick is done)..."""
+        self._row_next = np.empty(SNAPSHOT_SIZE)
+        """... and the one the next tick fills."""
         self._lockstep: bool = values['lockstep']
         self._rtf: float = values['real_time_factor']
         self._pending = False
@@ -196,6 +207,9 @@ class CraneSimNode(Node):
         self._report_steady = self._now()
         self._report_sim = 0
         self._last: Snapshot | None = self._good(self._sim.snapshot())
+        """The last good snapshot, made from self._row when it is first asked for (None: not yet)."""
+        self._last_time: int | None = None
+        """Sim time of self._row; None while self._last holds the snapshot before any tick."""
 
         try:
             self._create_entities()
@@ -254,8 +268,10 @@ class CraneSimNode(Node):
         self._announced: Applied | None = None
         """What ~/applied/* last said the ticks take (None: nothing yet, or since ~/reset)."""
         self._announced_values: dict[str, Any] | None = None
-        self._listened: list[tuple[str, Any]] = []
+        self._listened: list[Any] = []
+        """The publishers of self._packer's outputs, in its order (rclpy's handles: publish_raw)."""
         self._listened_at = -math.inf
+        self._packer_keys: list[str] = []
         self._markers_publisher = (
             self.create_publisher(
                 convert.message_class(markers.TOPIC.msgtype), markers.TOPIC.name, _qos(markers.TOPIC.qos),
@@ -368,7 +384,8 @@ class CraneSimNode(Node):
             self._winds.update(0, vector, now)
             return
         if p.aero.anemometer_mount == 'boom_tip':
-            snap = self._last if self._last is not None else self._sim.snapshot()
+            last = self._last_snapshot()
+            snap = last if last is not None else self._sim.snapshot()
             reference = max(snap.boom_tip[2], MIN_TIP_HEIGHT)
         else:
             reference = p.aero.anemometer_height
@@ -419,15 +436,22 @@ class CraneSimNode(Node):
     def _good(self, snap: Snapshot) -> Snapshot | None:
         return snap if is_finite(snap) else None
 
+    def _last_snapshot(self) -> Snapshot | None:
+        """Return the snapshot of the last good tick (or before any, the start's), None if none is good."""
+        if self._last is None and self._last_time is not None:
+            self._last = snapshot_of_row(self._last_time, self._row)
+        return self._last
+
     def _tick(self) -> bool:
         """Apply pending parameters and queued inputs, step the core once, publish; return success."""
         start = self._now()
         self._apply_pending()
-        with self._inbox:
-            queued, self._queue = self._queue, deque(maxlen=QUEUE_SIZE)
-        for key, msg, arrived in queued:
-            self._input_waits.append(start - arrived)
-            self._apply(key, msg)
+        if self._queue:
+            with self._inbox:
+                queued, self._queue = self._queue, deque(maxlen=QUEUE_SIZE)
+            for key, msg, arrived in queued:
+                self._input_waits.append(start - arrived)
+                self._apply(key, msg)
         tip_speed = wind.horizontal_speed(self._sim.boom_tip_wind())
         if tip_speed != self._tip_speed:
             self._tip_gust.add(self._sim.time_ns, tip_speed)
@@ -435,21 +459,25 @@ class CraneSimNode(Node):
         if self._diverged:
             return False
         applied = self._sim.applied()
-        self._announce(applied)
+        if applied is not self._announced or self._values is not self._announced_values:
+            self._announce(applied)
+        row = self._row_next
         try:
-            snap = self._sim.step(applied)
+            finite = self._sim.advance_row(row, applied)
         except DivergenceError as exc:
             return self._halt(str(exc))
         except IntegrationError as exc:
             return self._fail(f'integration failed: {exc}')
         except ArithmeticError as exc:  # the compiled core on a state gone wrong
             return self._halt(f'{type(exc).__name__}: {exc}')
-        if not is_finite(snap):
-            return self._fail(f'non-finite output at t = {snap.time_ns * 1e-9:.9g} s, not published')
+        time_ns = self._sim.time_ns
+        if not finite:
+            return self._fail(f'non-finite output at t = {time_ns * 1e-9:.9g} s, not published')
         self._error = ''
-        self._last = snap
+        self._row, self._row_next = row, self._row
+        self._last, self._last_time = None, time_ns
         self._ticks += 1
-        self._publish(snap)
+        self._publish(time_ns, row, start)
         took = self._now() - start
         self._tick_ns_sum += took
         self._tick_ns_max = max(self._tick_ns_max, took)
@@ -471,6 +499,7 @@ class CraneSimNode(Node):
             self._announced_values = self._values
         previous = self._announced
         if applied.same_as(previous):
+            self._announced = applied
             return
         joints, wind_msg = interface.applied_messages(applied, t, frame_id=self._frame_id)
         if not applied.same_commands(previous):
@@ -489,27 +518,41 @@ class CraneSimNode(Node):
         self._log('integrator', text)
         return False
 
-    def _publish(self, snap: Snapshot) -> None:
-        # Only outputs someone takes are encoded. Who takes what is looked up again every
+    def _publish(self, time_ns: int, row: np.ndarray, now: int) -> None:
+        # Only outputs someone takes are packed. Who takes what is looked up again every
         # LISTENERS_S of steady time in real time (a new subscriber waits that long at most for
         # its first message), at every tick in lockstep.
-        now = self._now()
         if self._lockstep or now - self._listened_at >= LISTENERS_S * 1e9:
-            self._listened = [(k, p) for k, p in self._publishers_by_key.items() if p.get_subscription_count()]
-            self._listened_at = now
-        for key, publisher in self._listened:
-            publisher.publish(self._encoder.encode(snap, key))
+            self._listen(now)
+        if self._listened:
+            for publisher, message in zip(self._listened, self._packer.pack(time_ns, row)):
+                publisher.publish_raw(message)
         if self._markers_publisher is not None and self._markers_period is not None:
-            if markers.due(snap.time_ns, self._markers_last, self._markers_period):
-                self._markers_last = snap.time_ns
-                if self._markers_publisher.get_subscription_count():
+            if markers.due(time_ns, self._markers_last, self._markers_period):
+                self._markers_last = time_ns
+                snap = self._last_snapshot()
+                if snap is not None and self._markers_publisher.get_subscription_count():
                     level = self._assessment()
                     array = markers.marker_array(snap, self._markers, level=None if level is None else int(level.level))
                     self._markers_publisher.publish(interface.serialize(array))
         if self._tf is not None:
-            self._tf.publish(snap)
+            self._tf.publish(time_ns, self._last_snapshot)
         if self._clock_publisher is not None:
-            self._clock_publisher.publish(convert.clock(snap.time_ns))
+            self._clock_publisher.handle.publish_raw(self._clock_packer.pack(time_ns))
+
+    def _listen(self, now: int) -> None:
+        """Look up which outputs have subscribers; pack those from now on."""
+        keys = [k for k, p in self._publishers_by_key.items() if p.get_subscription_count()]
+        if keys != self._packer_keys:
+            self._packer = self._encoder.row_packer(keys)
+            self._packer_keys = keys
+            # rclpy's publisher handles take the packer's bytearrays as they are (Publisher.publish
+            # takes bytes only; its handle copies what it is given, and the publishers live as long
+            # as the node, whose destroy_node() stops the loop first).
+            self._listened = [self._publishers_by_key[k].handle for k in keys]
+        if self._tf is not None:
+            self._tf.listen()
+        self._listened_at = now
 
     def _assessment(self) -> safety.Assessment | None:
         """Return the 3-second gust at the boom tip against the limits, None before any wind."""
@@ -598,7 +641,7 @@ class CraneSimNode(Node):
             self._tf.reset()
         self._error = ''
         self._diverged = ''
-        self._last = self._good(self._sim.snapshot())
+        self._last, self._last_time = self._good(self._sim.snapshot()), None
         self._report_sim = 0
         response.success = True
         response.message = 'reset to t = 0 (inputs received before the reset were discarded)'
@@ -631,6 +674,7 @@ class CraneSimNode(Node):
 
     def _statuses(self, mark: bool) -> list[diagnostics.Status]:
         now = self._now()
+        last = self._last_snapshot()
         sim_now = self._sim.time_ns
         elapsed = now - self._report_steady
         n = self._ticks_in_report
@@ -658,7 +702,7 @@ class CraneSimNode(Node):
             input_wait_p99=None if input_wait is None else input_wait[1] * 1e-9,
             evaluations=self._sim.last_tick.evaluations,
             rejected=self._sim.last_tick.rejected,
-            constraint_error=None if self._last is None else self._last.constraint_error,
+            constraint_error=None if last is None else last.constraint_error,
             failed_ticks=self._failed,
             error=self._error,
         )
@@ -678,7 +722,7 @@ class CraneSimNode(Node):
             integrator=integrator,
             winds=winds,
             commands=commands,
-            snapshot=self._last,
+            snapshot=last,
             assessment=self._assessment(),
             wind_fresh=fresh,
             lift=self._lift,

@@ -8,7 +8,7 @@ and their transforms are frames.py's; the bytes are packed by cdr.TfEncoder.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from rclpy.node import Node
@@ -51,18 +51,28 @@ class TfBroadcaster:
         self._static_sent = False
         self._publisher = node.create_publisher(msg_class, frames.TF_TOPIC, TF_QOS)
         self._static_publisher = node.create_publisher(msg_class, frames.TF_STATIC_TOPIC, TF_STATIC_QOS)
+        self._listened = False
 
-    def publish(self, snap: Snapshot) -> None:
-        """Publish /tf for a tick if due (and someone listens), /tf_static the first time."""
+    def listen(self) -> None:
+        """Look up whether /tf has subscribers (the node does it every so often, not every tick)."""
+        self._listened = self._publisher.get_subscription_count() > 0
+
+    def publish(self, time_ns: int, snapshot: Callable[[], Snapshot | None]) -> None:
+        """Publish /tf for the tick at time_ns if due and listened to, /tf_static the first time.
+
+        snapshot() gives the tick's snapshot; it is called only when something is published.
+        """
         if not self._static_sent:
-            self._static_publisher.publish(self._static_encoder.encode(snap.time_ns, self._static))
+            self._static_publisher.publish(self._static_encoder.encode(time_ns, self._static))
             self._static_sent = True
         if self._period is not None:
-            if not markers.due(snap.time_ns, self._last, self._period):
+            if not markers.due(time_ns, self._last, self._period):
                 return
-            self._last = snap.time_ns
-        if self._publisher.get_subscription_count():
-            self._publisher.publish(self._encoder.encode(snap.time_ns, frames.dynamic_transforms(snap)))
+            self._last = time_ns
+        if self._listened:
+            snap = snapshot()
+            if snap is not None:
+                self._publisher.publish(self._encoder.encode(time_ns, frames.dynamic_transforms(snap)))
 
     def reset(self) -> None:
         """Start the rate's periods again (after ~/reset, at t = 0)."""

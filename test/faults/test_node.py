@@ -343,11 +343,11 @@ def test_non_finite_state_halts_and_names_it(ros_domain_id: int, monkeypatch: py
         listen_outputs(h)
         step(h, 2)
 
-        def nan_tick(applied: object = None) -> None:
+        def nan_tick(row: object, applied: object = None) -> bool:
             msg = 'non-finite state at t = 0.0312 s (step 0.00113 s)'
             raise DivergenceError(msg)
 
-        monkeypatch.setattr(node.simulation, 'advance', nan_tick)
+        monkeypatch.setattr(node.simulation, 'advance_row', nan_tick)  # the node's tick
         (r,) = step(h)
         assert not r.success
         assert r.message == 'diverged: non-finite state at t = 0.0312 s (step 0.00113 s); ~/reset to recover'
