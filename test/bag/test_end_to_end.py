@@ -17,6 +17,7 @@ import yaml
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
+from crane_wind_sim.bag.compare import Tolerances
 from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.bag.shipped import ANEMOMETER_BAG, CRANE_GUSTS_BAG
 from crane_wind_sim.bag.validate import format_report, validate
@@ -85,6 +86,8 @@ def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> N
     assert differ <= 0.01 * ticks, text
 
 
+REPAIR_S = 3.5
+"""How long the recording goes on after the inputs, s: past Fast DDS's heartbeat period (3 s)."""
 SETUPS = {
     'real time at 100 Hz': {
         'params': ['-p', 'wind.timeout:=0.3', '-p', 'wind.stale_policy:=zero'],
@@ -152,7 +155,10 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
             assert commander.returncode == 0, err
             code, _, err = player.wait()
             assert code == 0, err
-            time.sleep(0.5)  # the stale policy takes the wind to calm
+            # The stale policy takes the wind to calm. And an applied change the recorder lost in
+            # transit (as fast as possible the outputs flood it) comes again at the writer's next
+            # heartbeat, which Fast DDS sends every 3 s: the recording goes on past one.
+            time.sleep(REPAIR_S)
             flushed = snapshot_count(bag)
             p.until(lambda: snapshot_count(bag) > flushed, what='a flush after the inputs')
     finally:
@@ -175,10 +181,17 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
     position = next(q for q in report.quantities if q.name == 'position')
     assert position.samples > 100 and position.max <= 1e-9, text
 
-    shifted = validate(altered_poses(bag, tmp_path / 'shifted', shift(0.05)))
-    assert not shifted.passed, format_report(shifted)
-    twisted = validate(altered_poses(bag, tmp_path / 'twisted', twist(2.0)))
-    assert not twisted.passed, format_report(twisted)
+    # A 5 cm shift or a 2 deg twist is no exact replay, and fails against limits of 3 cm and 1 deg;
+    # against 1 % of the scales too where the run is short (in real time the swing is about 2.5 m;
+    # as fast as possible the run lasts minutes of sim time, and the swing grows past 5 m).
+    limits = Tolerances(position_m=0.03, angle_deg=1.0)
+    for name, altered in (('shifted', shift(0.05)), ('twisted', twist(2.0))):
+        changed = altered_poses(bag, tmp_path / name, altered)
+        assert not validate(changed, tolerances=limits).passed
+        default = validate(changed)
+        assert not default.reproduced, format_report(default)
+        if setup == 'real time at 100 Hz':
+            assert not default.passed, format_report(default)
     if setup == 'real time at 100 Hz':  # the fused run has no receive-time replay
         plain = copy_bag(bag, tmp_path / 'plain', times=lambda topic, t, _d: None if '/applied/' in topic else t)
         approximate = validate(plain)
