@@ -12,7 +12,8 @@ this process on every output (raw CDR, counted only):
 - the highest sustained rate_hz at real_time_factor 1 (achieved factor >= 0.99, overruns <= 1 %),
   from the node's own /diagnostics figures;
 - the timer period error |interval between tick starts - period|, p50 and p99, at 100 Hz and 1 kHz;
-- CPU time of the node process per simulated second at 100 Hz (from /proc);
+- CPU time of the node process per simulated second at 100 Hz (from /proc), in turns with the
+  empty node's (the medians, and their ratio);
 - latency from publishing a wind/speed message to the first load/wind output that shows it, and
   the share of messages in effect within one tick period;
 - the node's resident memory after 10 s and after an hour of sim time (as fast as possible).
@@ -347,9 +348,20 @@ def main() -> None:
         p50, p99 = period_error(rate, max(seconds, 1000.0 / rate))
         print(f'  {rate:6g} Hz: p50 {p50} ms, p99 {p99} ms')
 
-    cpu = cpu_per_sim_second(2 * seconds)
-    print(f'\nCPU per simulated second at 100 Hz: {cpu:.3f} s ({cpu * 100:.1f} % of a core; '
-          f'the empty node {empty_cpu * 100:.1f} %, ratio {cpu / empty_cpu:.2f})')
+    # The CPU figures of this VM vary from run to run by half their value: the node and the empty
+    # node are measured in turns, and their medians compared.
+    pairs = 3 if args.quick else 6
+    print(f'\nCPU at 100 Hz, the node (every output and /clock subscribed) and the empty node in turns, '
+          f'{pairs} pairs of {2 * seconds:g} s:')
+    empties, nodes = [], []
+    for i in range(pairs):
+        empties.append(empty_node(100.0, 2 * seconds)[1])
+        nodes.append(cpu_per_sim_second(2 * seconds))
+        print(f'  pair {i + 1}: node {nodes[-1] * 100:.1f} %, empty node {empties[-1] * 100:.1f} %, '
+              f'ratio {nodes[-1] / empties[-1]:.2f}')
+    cpu, empty_cpu = statistics.median(nodes), statistics.median(empties)
+    print(f'  medians: node {cpu * 100:.1f} % of a core per simulated second, the empty node '
+          f'{empty_cpu * 100:.1f} %, ratio {cpu / empty_cpu:.2f}')
     print(f'as fast as possible at 100 Hz: real-time factor {as_fast_as_possible(seconds):.1f}')
 
     print('\nlatency wind/speed message -> load/wind output (wall, ms):')
