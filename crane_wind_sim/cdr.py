@@ -17,6 +17,7 @@ terminating NUL), the bytes and the NUL; sequences as a uint32 count and their e
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
@@ -240,13 +241,18 @@ class OutputEncoder:
             runs.append(taken)
         return self._packers[key](times_ns, runs)
 
-    def row_packer(self, keys: Sequence[str]) -> RowPacker:
-        """Return a RowPacker of these outputs (interface.OUTPUTS keys), in this order."""
-        return RowPacker([(self._layouts[key], ROW_COLUMNS[key]) for key in keys])
+    def row_packer(self, keys: Sequence[str], *more: tuple[_Layout, tuple[tuple[int, ...], ...]]) -> RowPacker:
+        """Return a RowPacker of these outputs (interface.OUTPUTS keys), in this order, then of more.
+
+        more: further messages, a layout and its row columns each (TfEncoder.row_layout).
+        """
+        return RowPacker([*((self._layouts[key], ROW_COLUMNS[key]) for key in keys), *more])
 
 
 ZERO = -1
 """In ROW_COLUMNS: a number that is always 0.0."""
+HALF_SLEW_SIN, HALF_SLEW_COS = -2, -3
+"""In TF_ROW_COLUMNS: sin and cos of half the slew angle (the boom tip frame's yaw, frames.yaw)."""
 ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {
     'pose': ((S_POSITION, S_POSITION + 1, S_POSITION + 2,
               S_ORIENTATION + 1, S_ORIENTATION + 2, S_ORIENTATION + 3, S_ORIENTATION),),
@@ -264,14 +270,28 @@ ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {
     'effective_area': ((S_AREA,),),
 }
 """Which snapshot-row column (Simulation.snapshots) fills each number of each run of doubles of an output."""
+TF_ROW_COLUMNS: tuple[tuple[int, ...], ...] = (
+    (), (S_TIP, S_TIP + 1, S_TIP + 2, ZERO, ZERO, HALF_SLEW_SIN, HALF_SLEW_COS),
+    (), ROW_COLUMNS['pose'][0],
+)
+"""frames.dynamic_transforms in row columns: per transform its stamp (no column), then its numbers."""
 
 
 @jit
 def _scatter(row: np.ndarray, sec: int, nanosec: int, f64: np.ndarray, u32: np.ndarray, moves: np.ndarray,
              stamps: np.ndarray) -> None:
-    """f64[moves[0, i]] = row[moves[1, i]] for each i; the stamp (sec, nanosec) at each u32 index of stamps."""
+    """f64[moves[0, i]] = row[moves[1, i]] for each i; the stamp (sec, nanosec) at each u32 index of stamps.
+
+    A column HALF_SLEW_SIN or HALF_SLEW_COS is that of half the row's slew angle (frames.yaw).
+    """
     for i in range(moves.shape[1]):
-        f64[moves[0, i]] = row[moves[1, i]]
+        c = moves[1, i]
+        if c >= 0:
+            f64[moves[0, i]] = row[c]
+        elif c == HALF_SLEW_SIN:
+            f64[moves[0, i]] = math.sin(0.5 * row[S_JOINT_POSITIONS])
+        else:
+            f64[moves[0, i]] = math.cos(0.5 * row[S_JOINT_POSITIONS])
     for i in range(stamps.size):
         u32[stamps[i]] = sec
         u32[stamps[i] + 1] = nanosec
@@ -287,7 +307,7 @@ class RowPacker:
     """
 
     def __init__(self, layouts: Sequence[tuple[_Layout, tuple[tuple[int, ...], ...]]]) -> None:
-        """Lay the messages out: each a layout and, per run of doubles, the row's columns that fill it."""
+        """Lay the messages out: each a layout and, per run, the row's columns that fill it (a time: none)."""
         regions, moves, stamps = [], [], []
         size = 0
         for layout, columns in layouts:
@@ -296,8 +316,11 @@ class RowPacker:
             regions.append((size, template))
             if layout.stamped:
                 stamps.append((size + 4) // 4)
-            for offset, run in zip(offsets, columns, strict=True):
-                for i, c in enumerate(run):
+            for offset, run, cols in zip(offsets, layout.runs, columns, strict=True):
+                if run is _STAMP:  # a builtin_interfaces/Time inside the message
+                    stamps.append((size + offset) // 4)
+                    continue
+                for i, c in enumerate(cols):
                     if c != ZERO:
                         moves.append(((size + offset) // 8 + i, c))
             size += len(template)
@@ -356,7 +379,19 @@ class TfEncoder:
         layout = _Layout(stamped=False).uint32(len(self.frames))
         for parent, child in self.frames:
             layout.time().string(parent).string(child).doubles(7)
+        self._layout = layout
         self._encode = layout.encoder()
+
+    def row_layout(self) -> tuple[_Layout, tuple[tuple[int, ...], ...]]:
+        """Return the layout and row columns (RowPacker) of /tf as frames.dynamic_transforms makes it.
+
+        The frames must be frames.Frames.dynamic(): the boom tip (at the tip, turned by the slew
+        about z), then the load (its pose).
+        """
+        if len(self.frames) != len(TF_ROW_COLUMNS) // 2:
+            msg = f'{len(self.frames)} frames for the {len(TF_ROW_COLUMNS) // 2} of frames.dynamic_transforms'
+            raise ValueError(msg)
+        return self._layout, TF_ROW_COLUMNS
 
     def encode(self, time_ns: int, transforms: Sequence[tuple[float, ...]]) -> bytes:
         """Return the message's bytes: each transform stamped time_ns, one (x, y, z, qx, qy, qz, qw) a frame."""

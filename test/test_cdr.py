@@ -183,6 +183,20 @@ def test_tf_encoder_matches_rosbags_for_a_simulated_run() -> None:
     assert static.encode(0, hook) == serialize(frames.tf_message(0, ids.static(), hook))
 
 
+@settings(max_examples=100, deadline=None)
+@given(st.lists(snapshots, min_size=1, max_size=3), st.lists(st.text(max_size=12), min_size=3, max_size=3),
+       st.lists(st.sampled_from(sorted(OUTPUTS)), max_size=3, unique=True))
+def test_row_packer_gives_the_tf_message_of_the_snapshot(snaps, names, keys) -> None:
+    """/tf packed from a row (after any outputs) is rosbags' TFMessage of frames.dynamic_transforms."""
+    ids = frames.Frames(*names, 'hook')
+    tf = TfEncoder(ids.dynamic())
+    packer = OutputEncoder().row_packer(keys, tf.row_layout())
+    for snap in snaps:
+        got = bytes(packer.pack(snap.time_ns, _row(snap))[-1])
+        tfs = frames.dynamic_transforms(snap)
+        assert got == tf.encode(snap.time_ns, tfs) == serialize(frames.tf_message(snap.time_ns, ids.dynamic(), tfs))
+
+
 def test_tf_encoder_refuses_a_wrong_number_of_transforms() -> None:
     """A transform too few is a ValueError naming both counts, not a short message."""
     with pytest.raises(ValueError, match='1 transforms for 2 frames'):

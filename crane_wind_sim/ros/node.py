@@ -272,6 +272,8 @@ class CraneSimNode(Node):
         """The publishers of self._packer's outputs, in its order (rclpy's handles: publish_raw)."""
         self._listened_at = -math.inf
         self._packer_keys: list[str] = []
+        self._packer_tf = False
+        """Whether self._packer packs /tf (last)."""
         self._markers_publisher = (
             self.create_publisher(
                 convert.message_class(markers.TOPIC.msgtype), markers.TOPIC.name, _qos(markers.TOPIC.qos),
@@ -524,7 +526,7 @@ class CraneSimNode(Node):
         # its first message), at every tick in lockstep.
         if self._lockstep or now - self._listened_at >= LISTENERS_S * 1e9:
             self._listen(now)
-        if self._listened:
+        if self._listened or self._packer_tf:
             for publisher, message in zip(self._listened, self._packer.pack(time_ns, row)):
                 publisher.publish_raw(message)
         if self._markers_publisher is not None and self._markers_period is not None:
@@ -536,22 +538,26 @@ class CraneSimNode(Node):
                     array = markers.marker_array(snap, self._markers, level=None if level is None else int(level.level))
                     self._markers_publisher.publish(interface.serialize(array))
         if self._tf is not None:
-            self._tf.publish(time_ns, self._last_snapshot)
+            self._tf.publish(time_ns, self._packer.messages[-1] if self._packer_tf else None)
         if self._clock_publisher is not None:
             self._clock_publisher.handle.publish_raw(self._clock_packer.pack(time_ns))
 
     def _listen(self, now: int) -> None:
         """Look up which outputs have subscribers; pack those from now on."""
         keys = [k for k, p in self._publishers_by_key.items() if p.get_subscription_count()]
-        if keys != self._packer_keys:
-            self._packer = self._encoder.row_packer(keys)
+        if self._tf is not None:
+            self._tf.listen()
+        tf_listened = self._tf is not None and self._tf.listened
+        if keys != self._packer_keys or tf_listened != self._packer_tf:
+            # /tf last, when someone takes it (its rate is the broadcaster's business).
+            more = [self._tf.row_layout()] if self._tf is not None and tf_listened else []
+            self._packer = self._encoder.row_packer(keys, *more)
             self._packer_keys = keys
+            self._packer_tf = tf_listened
             # rclpy's publisher handles take the packer's bytearrays as they are (Publisher.publish
             # takes bytes only; its handle copies what it is given, and the publishers live as long
             # as the node, whose destroy_node() stops the loop first).
             self._listened = [self._publishers_by_key[k].handle for k in keys]
-        if self._tf is not None:
-            self._tf.listen()
         self._listened_at = now
 
     def _assessment(self) -> safety.Assessment | None:

@@ -8,7 +8,7 @@ and their transforms are frames.py's; the bytes are packed by cdr.TfEncoder.
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from rclpy.node import Node
@@ -16,7 +16,6 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 from .. import frames, markers
 from ..cdr import TfEncoder
-from ..core import Snapshot
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """tf2_ros's for /tf (DynamicBroadcasterQoS)."""
@@ -53,26 +52,33 @@ class TfBroadcaster:
         self._static_publisher = node.create_publisher(msg_class, frames.TF_STATIC_TOPIC, TF_STATIC_QOS)
         self._listened = False
 
+    @property
+    def listened(self) -> bool:
+        """Return whether /tf had subscribers at the last listen()."""
+        return self._listened
+
     def listen(self) -> None:
         """Look up whether /tf has subscribers (the node does it every so often, not every tick)."""
         self._listened = self._publisher.get_subscription_count() > 0
 
-    def publish(self, time_ns: int, snapshot: Callable[[], Snapshot | None]) -> None:
-        """Publish /tf for the tick at time_ns if due and listened to, /tf_static the first time.
+    def row_layout(self) -> tuple[Any, tuple[tuple[int, ...], ...]]:
+        """Return /tf's layout and row columns, for the node's cdr.RowPacker."""
+        return self._encoder.row_layout()
 
-        snapshot() gives the tick's snapshot; it is called only when something is published.
+    def publish(self, time_ns: int, message: bytearray | None) -> None:
+        """Publish /tf for the tick at time_ns if due, /tf_static the first time.
+
+        message: /tf's bytes for the tick (packed with row_layout()); None: nobody listens.
         """
         if not self._static_sent:
             self._static_publisher.publish(self._static_encoder.encode(time_ns, self._static))
             self._static_sent = True
-        if self._period is not None:
+        if self._period is not None:  # kept while nobody listens: the rate's phase does not move
             if not markers.due(time_ns, self._last, self._period):
                 return
             self._last = time_ns
-        if self._listened:
-            snap = snapshot()
-            if snap is not None:
-                self._publisher.publish(self._encoder.encode(time_ns, frames.dynamic_transforms(snap)))
+        if message is not None:
+            self._publisher.handle.publish_raw(message)  # the handle takes a bytearray (Publisher.publish: bytes)
 
     def reset(self) -> None:
         """Start the rate's periods again (after ~/reset, at t = 0)."""
