@@ -320,6 +320,9 @@ class RowPacker:
                 if run is _STAMP:  # a builtin_interfaces/Time inside the message
                     stamps.append((size + offset) // 4)
                     continue
+                if (size + offset) % 8:
+                    msg = f'a run of doubles at byte {offset} of a message is not 8-aligned'
+                    raise ValueError(msg)
                 for i, c in enumerate(cols):
                     if c != ZERO:
                         moves.append(((size + offset) // 8 + i, c))

@@ -974,7 +974,7 @@ class Simulation:
             joints[1] = self._qd
         h = 0.0 if self._h is None else self._h
         if h != live.h:
-            out[O_H] = h
+            out[O_H] = live.h = h
         try:
             status = live_tick(self._y, joints, live.modes, live.held, self._limits, live.args, self._model.consts,
                                live.setup, out, live.y_next, row)

@@ -151,13 +151,15 @@ class CraneSimNode(Node):
         self._markers_last: int | None = None
         self._declare(values)
 
-        # A throw-away tick first: with numba the core compiles (or loads its cache) now, at
-        # start, and not in the first tick of the loop.
-        Simulation(checked.sim).step()
         self._sim = Simulation(checked.sim)
         self._frame_id: str = values['frame_id']
         self._load_frame_id: str = values['load_frame_id']
         self._encoder = cdr.OutputEncoder(frame_id=self._frame_id, load_frame_id=self._load_frame_id)
+        # A throw-away tick first, down the path the loop takes: with numba its functions compile
+        # (or load from the cache) now, at start, and not in the first tick of the loop.
+        warm, row = Simulation(checked.sim), np.empty(SNAPSHOT_SIZE)
+        warm.advance_row(row)
+        self._encoder.row_packer(list(interface.OUTPUTS)).pack(warm.time_ns, row)
         self._packer = self._encoder.row_packer(())
         self._clock_packer = cdr.ClockPacker()
         self._row = np.empty(SNAPSHOT_SIZE)

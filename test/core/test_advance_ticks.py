@@ -166,3 +166,24 @@ def test_the_live_path_fails_as_advance_does() -> None:
         assert str(got.value) == str(ref.value)
         assert sim.time_ns == 0
         np.testing.assert_array_equal(sim.state, before)
+
+
+def test_a_failed_live_tick_leaves_no_step_behind(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A live tick that fails, then ~/reset: the next live tick starts as advance() does, to the last bit."""
+    from crane_wind_sim.core import simulation
+
+    params = _params('integrator.rtol:=1e-10', 'integrator.atol:=1e-12', 'initial.rope_angles:=[0.3, 0.2]')
+    sim, ref = Simulation(params), Simulation(params)
+    row = np.empty(SNAPSHOT_SIZE)
+    for _ in range(3):
+        sim.advance()  # a step to try first now held (shorter than a tick), not yet in the live arrays
+    assert 0.0 < sim._h < params.integrator.dt_ns * 1e-9  # the held step: what this is about
+    monkeypatch.setattr(simulation, 'live_tick', lambda *args: 2)  # the step budget ran out
+    with pytest.raises(IntegrationError):
+        sim.advance_row(row)
+    monkeypatch.undo()
+    sim.reset()
+    ref.advance()
+    sim.advance_row(row)
+    np.testing.assert_array_equal(sim.state, ref.state)
+    assert snapshot_of_row(sim.time_ns, row) == ref.snapshot()
