@@ -89,6 +89,26 @@ def installed_node(colcon_install: Path, monkeypatch: pytest.MonkeyPatch) -> Pat
     return exe
 
 
+@pytest.fixture(scope='session', autouse=True)
+def compiled_core() -> None:
+    """Compile the node's tick once, before a test starts a node.
+
+    numba keeps what it compiles on disk beside the modules; a node started on a fresh clone then
+    loads it in a second, instead of compiling for 15-20 s before it comes up (the tests wait 20 s
+    for a node).
+    """
+    import numpy as np
+
+    from crane_wind_sim import cdr, interface
+    from crane_wind_sim.core import SimParams, Simulation
+    from crane_wind_sim.core.simulation import SNAPSHOT_SIZE
+
+    sim, row = Simulation(SimParams()), np.empty(SNAPSHOT_SIZE)
+    sim.advance_row(row)
+    sim.step()
+    cdr.OutputEncoder().row_packer(list(interface.OUTPUTS)).pack(sim.time_ns, row)
+
+
 @pytest.fixture(scope='session')
 def tf2_msgs_env() -> dict[str, str]:
     """Build tf2_msgs from the ROS wheels once (dev/build_tf2_msgs, cached); return the env that finds it.
