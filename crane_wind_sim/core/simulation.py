@@ -241,23 +241,23 @@ _bryant = jit(matrix_to_bryant)
 
 @jit
 def _fill_row(
-    y: np.ndarray, qs: np.ndarray, qds: np.ndarray, accs: np.ndarray, winds: np.ndarray,
+    y: np.ndarray, joint_q: np.ndarray, joint_qd: np.ndarray, joint_acc: np.ndarray, held_wind: np.ndarray,
     consts: np.ndarray, pivot_radius: float, pivot_height: float, tip_anemometer: bool, rigid: bool,
     row: np.ndarray,
 ) -> None:
     """Fill row (layout S_*) with what Simulation.snapshot() shows after a tick (the same operations).
 
-    y is the state after the tick; qs, qds, accs the joints' positions, velocities and last
-    accelerations; winds the wind in force over it.
+    y is the state after the tick; joint_q, joint_qd, joint_acc the joints' positions, velocities
+    and last accelerations; held_wind the wind in force over it.
     """
     q = np.empty(4)
     qd = np.empty(4)
     acc = np.empty(4)
     for j in range(4):
         # Simulation._ends at tau = 0, written out as it is there.
-        q[j] = qs[j] + qds[j] * 0.0 + 0.5 * accs[j] * 0.0 * 0.0
-        qd[j] = qds[j] + accs[j] * 0.0
-        acc[j] = accs[j]
+        q[j] = joint_q[j] + joint_qd[j] * 0.0 + 0.5 * joint_acc[j] * 0.0 * 0.0
+        qd[j] = joint_qd[j] + joint_acc[j] * 0.0
+        acc[j] = joint_acc[j]
     tip, tip_v, tip_a = boom_tip(q, qd, acc, pivot_radius, pivot_height)
     ends = np.empty(ENDS_SIZE)
     for i in range(3):
@@ -271,10 +271,10 @@ def _fill_row(
     if tip_anemometer:
         scale = tip_reading_scale(tip[2], consts)
         for i in range(3):
-            wind[i] = scale * winds[i]
+            wind[i] = scale * held_wind[i]
     else:
         for i in range(3):
-            wind[i] = winds[i]
+            wind[i] = held_wind[i]
     _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
     for i in range(3):
         row[S_POSITION + i] = y[i]
@@ -287,8 +287,8 @@ def _fill_row(
         row[S_WIND_FORCE + i] = force[i]
     for i in range(4):
         row[S_ORIENTATION + i] = y[6 + i]
-        row[S_JOINT_POSITIONS + i] = qs[i]
-        row[S_JOINT_VELOCITIES + i] = qds[i]
+        row[S_JOINT_POSITIONS + i] = joint_q[i]
+        row[S_JOINT_VELOCITIES + i] = joint_qd[i]
     r = quat_to_matrix((y[6], y[7], y[8], y[9]))
     psi, theta, phi = _bryant(r)
     row[S_BRYANT] = psi

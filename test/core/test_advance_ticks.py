@@ -30,6 +30,16 @@ def _inputs(k: int, sim: Simulation) -> None:
         sim.command_position('luff', 0.5)
 
 
+SETUPS = [
+    (),
+    ('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25'),
+    ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
+    ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
+]
+"""The configurations the fast paths are held to advance() in: the defaults, stale inputs, a tip anemometer
+with relative wind, the elastic rope with tight tolerances."""
+
+
 def _per_tick(params, n: int) -> tuple[Simulation, list[np.ndarray], list]:
     sim = Simulation(params)
     states, snaps = [], []
@@ -41,12 +51,7 @@ def _per_tick(params, n: int) -> tuple[Simulation, list[np.ndarray], list]:
     return sim, states, snaps
 
 
-@pytest.mark.parametrize('overrides', [
-    (),
-    ('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25'),
-    ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
-    ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
-])
+@pytest.mark.parametrize('overrides', SETUPS)
 def test_batch_equals_per_tick_to_the_bit(overrides: tuple[str, ...]) -> None:
     """States, snapshots, the time and what follows are bit for bit those of advance() tick by tick."""
     params = _params(*overrides)
@@ -103,12 +108,7 @@ def test_step_budget_is_the_per_tick_error() -> None:
     assert str(got.value) == str(ref.value)
 
 
-@pytest.mark.parametrize('overrides', [
-    (),
-    ('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25'),
-    ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
-    ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
-])
+@pytest.mark.parametrize('overrides', SETUPS)
 def test_the_live_path_equals_advance_and_snapshot_to_the_bit(overrides: tuple[str, ...]) -> None:
     """advance_row: each tick's state, row and statistics are those of advance() and snapshot(); applied() with them."""
     params = _params(*overrides)
