@@ -11,7 +11,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import config
+from . import config, process
 from .bag.keys import PARAMS_KEY  # noqa: F401 - re-exported for the tests and users of cli
 from .bag.simulate import MAX_DURATION_S, SimulateOptions
 from .bag.simulate import simulate as run_simulation
@@ -499,8 +499,6 @@ def _sweep_parser(sub: Any) -> None:
 
 def sweep(args: argparse.Namespace) -> int:
     """Run or resume a sweep; print its summary; return 0 if every run succeeded, 1 if not."""
-    import signal
-
     from .sweep import load_spec, run_defs, run_sweep, summary_lines
     from .sweep.runs import describe
 
@@ -524,15 +522,8 @@ def sweep(args: argparse.Namespace) -> int:
         if not quiet or ' failed (' in text or text.startswith(('warning', 'interrupted')):
             say(text)
 
-    def on_term(signum: int, frame: Any) -> None:
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, on_term)
-    try:
-        summary = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, fresh=args.fresh,
-                            retry_failed=args.retry_failed, plots=not args.no_plots, report=report)
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    summary = run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, fresh=args.fresh,
+                        retry_failed=args.retry_failed, plots=not args.no_plots, report=report)
     for line in summary_lines(summary.rows):
         print(line)
     print(f'table: {summary.table}')
@@ -588,29 +579,16 @@ def view(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit code."""
-    args = _parser().parse_args(argv)
-    try:
-        if args.command == 'simulate':
-            simulate(simulate_options(args), quiet=args.quiet)
-        elif args.command == 'plot':
-            plot(args)
-        elif args.command == 'demo':
-            return demo(args)
-        elif args.command == 'record':
-            record(args)
-        elif args.command == 'play':
-            play(args)
-        elif args.command == 'validate':
-            return validate(args)
-        elif args.command == 'sweep':
-            return sweep(args)
-        elif args.command == 'view':
-            view(args)
-        elif args.command == 'fmu':
-            from .fmu.build import run as build_fmu
+    """Run the command line (sys.argv if argv is None: the process's own, which dies with its parent).
 
-            build_fmu(args)
+    SIGINT, SIGTERM and SIGHUP stop a command alike: its children are stopped and its files closed.
+    """
+    args = _parser().parse_args(argv)
+    if argv is None:
+        process.follow_parent()
+    try:
+        with process.stops_as_interrupt():
+            return _run(args)
     except CraneSimError as exc:
         print(f'{PROG}: error: {one_line(exc)}', file=sys.stderr)
         return 2
@@ -621,6 +599,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f'{PROG}: interrupted', file=sys.stderr)
         return 130
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the command args names; return its exit code."""
+    if args.command == 'simulate':
+        simulate(simulate_options(args), quiet=args.quiet)
+    elif args.command == 'plot':
+        plot(args)
+    elif args.command == 'demo':
+        return demo(args)
+    elif args.command == 'record':
+        record(args)
+    elif args.command == 'play':
+        play(args)
+    elif args.command == 'validate':
+        return validate(args)
+    elif args.command == 'sweep':
+        return sweep(args)
+    elif args.command == 'view':
+        view(args)
+    elif args.command == 'fmu':
+        from .fmu.build import run as build_fmu
+
+        build_fmu(args)
     return 0
 
 

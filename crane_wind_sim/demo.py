@@ -54,7 +54,7 @@ from .core.checks import number
 from .interface import resolve
 from .markers import TOPIC as MARKERS_TOPIC
 from .resources import share_path
-from .ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, wait_for
+from .ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, stop_all, wait_for
 
 NAME = 'live-crane-cycle'
 ANIMATION = 'animation.gif'
@@ -310,8 +310,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
             msg = f'the recorder exited with {code}:\n{procs["record"].output()[-4000:]}'
             raise LaunchError(msg)
     finally:
-        for p in reversed(list(procs.values())):
-            p.stop()
+        stop_all(list(procs.values()))
         probe.close()
 
 

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import itertools
 import os
+import signal
 import subprocess
 import sys
+import time
+import uuid
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -46,6 +50,77 @@ def ros_domain_id(monkeypatch: pytest.MonkeyPatch) -> int:
     monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
     monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     return domain_id
+
+
+# Every process the suite starts inherits this mark in its environment, so that one still alive
+# after its test is found, re-parented to init or not, and named.
+SESSION_MARK = 'CRANE_SIM_TEST_SESSION'
+os.environ[SESSION_MARK] = uuid.uuid4().hex
+LEFT_GRACE_S = 5.0
+"""How long a process the test stopped may take to be gone (its exit reaped) after the test."""
+SESSION_HELPERS = ('multiprocessing.resource_tracker', 'multiprocessing.forkserver')
+"""Processes that serve the test process itself for the session and end with it (Python's own)."""
+
+
+def suite_processes() -> dict[int, str]:
+    """Return the live processes (pid: command line) that carry this session's mark, but this one."""
+    mark = f'{SESSION_MARK}={os.environ[SESSION_MARK]}'.encode() + b'\0'
+    found = {}
+    for entry in os.scandir('/proc'):
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            with open(f'/proc/{entry.name}/environ', 'rb') as f:
+                if mark not in f.read():
+                    continue
+            with open(f'/proc/{entry.name}/cmdline', 'rb') as f:
+                command = f.read().replace(b'\0', b' ').decode(errors='replace').strip()
+        except OSError:  # gone, or a zombie (its environment is no longer readable)
+            continue
+        if command and not any(helper in command for helper in SESSION_HELPERS):
+            found[int(entry.name)] = command
+    return found
+
+
+def _kill(pids: dict[int, str]) -> None:
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+
+
+@pytest.fixture(autouse=True)
+def nothing_left_running(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Fail a test that leaves a process it started alive (after a grace period), naming it; kill it.
+
+    Session fixtures that a test asks for are set up before this one, so what they start is in
+    the processes seen before the test, and stays theirs.
+    """
+    before = set(suite_processes())
+    yield
+    deadline = time.monotonic() + LEFT_GRACE_S
+    while left := {pid: cmd for pid, cmd in suite_processes().items() if pid not in before}:
+        if time.monotonic() > deadline:
+            _kill(left)
+            names = '; '.join(f'pid {pid}: {cmd[:200]}' for pid, cmd in sorted(left.items()))
+            pytest.fail(f'{request.node.nodeid} left {len(left)} process(es) running {LEFT_GRACE_S:g} s after it'
+                        f' (killed now): {names}', pytrace=False)
+        time.sleep(0.05)
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    """Fail the run if a process the suite started outlives its session fixtures; name and kill it."""
+    deadline = time.monotonic() + LEFT_GRACE_S
+    while left := suite_processes():
+        if time.monotonic() > deadline:
+            _kill(left)
+            for pid, cmd in sorted(left.items()):
+                print(f'\nERROR: a process the suite started outlived it (killed now): pid {pid}: {cmd[:200]}',
+                      file=sys.stderr)
+            session.exitstatus = pytest.ExitCode.TESTS_FAILED
+            return
+        time.sleep(0.05)
 
 
 def pytest_configure(config: pytest.Config) -> None:

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -13,6 +17,8 @@ from crane_wind_sim.bag import bag_info
 from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.control import PAPER_CYCLE
 from crane_wind_sim.demo import ANIMATION, ANIMATION_SPEED, NAME
+
+from .faults.support import snapshot_counts
 
 CYCLE_S = 40.0
 
@@ -88,3 +94,85 @@ def test_demo_refuses_bad_options(tmp_path: Path) -> None:
                                 text=True, timeout=120, check=False)
         assert result.returncode == 2
         assert text in result.stderr.strip().splitlines()[-1]
+
+
+def living(pids: set[int]) -> set[int]:
+    """Return those of pids that still run (not gone, not zombies)."""
+    alive = set()
+    for pid in pids:
+        try:
+            state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue
+        if state != 'Z':
+            alive.add(pid)
+    return alive
+
+
+def descendants(pid: int) -> set[int]:
+    """Return the pids of pid's living children, their children and so on."""
+    parent_of = {}
+    for entry in Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                parent_of[int(entry.name)] = int((entry / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    found: set[int] = set()
+    frontier = {pid}
+    while frontier:
+        frontier = {p for p, parent in parent_of.items() if parent in frontier} - found
+        found |= frontier
+    return living(found)
+
+
+def wait_until(condition: Callable[[], object], *, timeout: float, what: str,
+               why: Callable[[], str] | None = None) -> None:
+    """Wait until condition() is true; fail naming what (and why(), if given) after timeout s."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f'not within {timeout:g} s: {what}' + (f'\n{why()}' if why else ''))
+        time.sleep(0.05)
+
+
+STOP_S = 5.0
+"""How soon after a SIGTERM nothing of the demo may run, s (issue: no process within 5 s)."""
+
+
+@pytest.mark.slow
+def test_demo_stops_on_sigterm_mid_run_and_keeps_the_bag(tmp_path: Path) -> None:
+    """SIGTERM to a live demo mid-cycle: it and every process it started are gone within 5 s, and
+    the bag recorded so far opens and holds what the recorder had flushed."""
+    out = tmp_path / 'out'
+    log = tmp_path / 'demo.err'
+    with log.open('w') as err:
+        demo = subprocess.Popen([*command(), 'demo', '--out', str(out)], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=err)
+    bag = out / NAME
+    started: set[int] = set()
+    try:
+        wait_until(lambda: 'the working cycle and the wind start' in log.read_text(), timeout=300,
+                   what='the working cycle to start', why=lambda: log.read_text()[-4000:])
+        wait_until(lambda: snapshot_counts(bag).get('/load/pose', 0) >= 100, timeout=60,
+                   what='a flush with a second of poses', why=lambda: log.read_text()[-4000:])
+        flushed = snapshot_counts(bag)['/load/pose']
+        started = descendants(demo.pid)
+        assert len(started) >= 4, started  # the node, the recorder, the cycle publisher, the player
+        demo.send_signal(signal.SIGTERM)
+        sent = time.monotonic()
+        wait_until(lambda: not living({demo.pid, *started}), timeout=STOP_S,
+                   what=f'the demo and its processes to stop: {sorted(living({demo.pid, *started}))} still run')
+        stopped_s = time.monotonic() - sent
+    finally:
+        left = living(started | descendants(demo.pid))
+        if demo.poll() is None:
+            demo.kill()
+        demo.wait()
+        for pid in left:
+            os.kill(pid, signal.SIGKILL)
+    assert demo.returncode == 130, log.read_text()[-4000:]
+    assert 'crane-wind-sim: interrupted' in log.read_text()
+    counts = {t.topic: t.count for t in bag_info(bag).topics}
+    assert counts['/load/pose'] >= flushed
+    print(f'stopped {stopped_s:.2f} s after SIGTERM; the bag holds {counts["/load/pose"]} poses')

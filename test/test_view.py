@@ -229,6 +229,16 @@ def test_view_bad_options_exit_2_with_one_line(args: list[str], match: str) -> N
     assert match in lines[0]
 
 
+def _interrupted(demo: subprocess.Popen) -> tuple[str, str]:
+    """Stop the demo as Ctrl-C does (it stops its parts), killed after 30 s; return its stdout, stderr."""
+    demo.send_signal(signal.SIGINT)
+    try:
+        return demo.communicate(timeout=30)
+    except subprocess.TimeoutExpired:
+        demo.kill()
+        return demo.communicate()
+
+
 @pytest.mark.slow
 def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, str]) -> None:
     """demo --view PORT: the viewer joins the demo's domain and serves its node while the cycle runs."""
@@ -242,16 +252,15 @@ def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, s
     )
     try:
         watched = {t: WATCHED[t] for t in ('/load/pose', '/joint_states', '/tf')}
-        _, channels, got = asyncio.run(_watch(port, want=20, timeout=120.0, watched=watched))
+        try:
+            _, channels, got = asyncio.run(_watch(port, want=20, timeout=120.0, watched=watched))
+        except Exception as exc:  # noqa: BLE001 - whatever the client saw, the demo's stderr says why
+            _, err = _interrupted(demo)
+            pytest.fail(f'the Foxglove client: {exc!r}; the demo exited {demo.returncode}:\n{err[-4000:]}')
         out, err = demo.communicate(timeout=600)
     finally:
         if demo.poll() is None:
-            demo.send_signal(signal.SIGINT)  # the demo stops its parts on Ctrl-C
-            try:
-                demo.communicate(timeout=30)
-            finally:
-                if demo.poll() is None:
-                    demo.kill()
+            _interrupted(demo)
     assert demo.returncode in (0, 1), err[-4000:]  # 1: the validation's verdict on a busy machine
     assert f'Foxglove: Open connection, ws://localhost:{port}' in err
     assert (tmp_path / 'live-crane-cycle_logs' / 'view.log').is_file()

@@ -8,6 +8,7 @@ import sys
 import threading
 from typing import Any
 
+from ..process import stop_signals
 from .errors import BagError
 
 PROG = 'crane-wind-sim'
@@ -29,10 +30,13 @@ def message_class(msgtype: str) -> Any:
 
 
 def install_stop_signals(stop: threading.Event) -> dict[int, Any]:
-    """Make SIGINT and SIGTERM set stop (from the main thread only); return the old handlers."""
+    """Make SIGINT, SIGTERM and SIGHUP set stop (from the main thread only); return the old handlers.
+
+    SIGHUP stays ignored under nohup (crane_wind_sim.process.stop_signals).
+    """
     if threading.current_thread() is not threading.main_thread():
         return {}
-    return {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    return {sig: signal.signal(sig, lambda *_: stop.set()) for sig in stop_signals()}
 
 
 def restore_signals(previous: dict[int, Any]) -> None:

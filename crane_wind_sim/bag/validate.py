@@ -23,7 +23,7 @@ How the inputs are replayed (the time base):
     after ``r``: at that output's stamp minus one tick. (An input that reaches the node while a
     tick is computing is applied one tick later than this.) Then, if the bag has the node's
     ``load/wind`` and ``wind.profile`` is ``none``, each wind input is moved to the tick at
-    which ``load/wind`` first shows its value, at most :data:`MAX_WIND_SHIFT_TICKS` later; a
+    which ``load/wind`` first shows its value, at most :data:`MAX_WIND_SHIFT_TICKS` later or earlier; a
     wind input no tick shows was overridden in its tick by the next one and goes with it.
     Inputs received after the last output are left out. Reference samples are placed by
     interpolating stamp against receive time.
@@ -543,10 +543,12 @@ def _align_wind(
     """Move each wind input to the tick at which the recorded load/wind first shows it.
 
     Only with wind.profile 'none' (the wind at the load is then the input itself). A wind input
-    placed at the tick starting at t is moved to t + j dt, j in 0..MAX_WIND_SHIFT_TICKS, for the
-    first j whose recorded load/wind (stamped at the end of that tick) equals it. One that no
-    tick shows was overridden by the next wind input in the same tick: it goes to that one's tick
-    (before it); failing that (the wind was stale) it stays.
+    placed at the tick starting at t is moved to t + j dt, |j| <= MAX_WIND_SHIFT_TICKS, for the
+    first j whose recorded load/wind (stamped at the end of that tick) equals it, and no earlier
+    than the tick the wind input before it went to: the recorder may log an input before or after
+    the node took it (on a busy machine it lags, by a tick or several). One that no tick shows
+    was overridden by the next wind input in the same tick: it goes to that one's tick (before
+    it); failing that (the wind was stale) it stays.
     """
     if values.get('wind.profile') != 'none':
         return inputs, 0
@@ -554,6 +556,7 @@ def _align_wind(
     recorded = {int(t): v for t, v in zip(wind.time_ns, wind.values, strict=True)}
     limit = MAX_WIND_SHIFT_TICKS * dt_ns
     found: list[int | None] = []
+    after = None  # the tick the last wind input was found at: the next one comes no earlier
     for t, key, msg in inputs:
         if key == 'wind_velocity':
             expected = np.array([msg.vector.x, msg.vector.y, msg.vector.z])
@@ -562,9 +565,12 @@ def _align_wind(
         else:
             found.append(t)
             continue
-        shown = [t + j * dt_ns for j in range(MAX_WIND_SHIFT_TICKS + 1)
-                 if (shown_at := recorded.get(t + (j + 1) * dt_ns)) is not None and np.array_equal(shown_at, expected)]
-        found.append(shown[0] if shown else None)
+        first = -MAX_WIND_SHIFT_TICKS if after is None else max(-MAX_WIND_SHIFT_TICKS, (after - t) // dt_ns)
+        shown = next((t + j * dt_ns for j in range(first, MAX_WIND_SHIFT_TICKS + 1)
+                      if (shown_at := recorded.get(t + (j + 1) * dt_ns)) is not None
+                      and np.array_equal(shown_at, expected)), None)
+        found.append(shown)
+        after = after if shown is None else shown
     winds = [i for i, (_, key, _) in enumerate(inputs) if key in ('wind_speed', 'wind_velocity')]
     for i, nxt in reversed(list(zip(winds, [*winds[1:], None], strict=True))):  # last first
         if found[i] is None:

@@ -20,6 +20,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from ..errors import ParameterError, one_line
+from ..process import follow_parent, stop_signals
 
 N = TypeVar('N', bound=Node)
 
@@ -39,7 +40,8 @@ def run_node(
         name: The executable's name, for its error line.
         make: Builds the node (after rclpy.init with the command line).
         errors: What make raises on bad parameters: printed as one line, exit 2.
-        args: Command line (program name first), sys.argv if None.
+        args: Command line (program name first); sys.argv if None, and then this process is the
+            executable: it takes its parent's death as a SIGTERM (crane_wind_sim.process).
         done: Checked between callbacks: True ends the run (then finish(node), if given).
         finish: Called once done(node) is true, before the node is destroyed.
 
@@ -47,7 +49,11 @@ def run_node(
         0 after a clean stop, 2 if make raised one of errors.
     """
     argv = sys.argv if args is None else args
+    if args is None:
+        follow_parent()
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
+    if signal.SIGHUP in stop_signals() and threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGHUP, lambda signum, frame: signal.raise_signal(signal.SIGINT))  # as Ctrl-C
     node = None
     try:
         try:
@@ -97,7 +103,8 @@ def run_simulator(args: list[str] | None = None) -> int:
     executor down, which lets its callback in progress finish, and stops the loop's thread.
 
     Args:
-        args: Command line (program name first), sys.argv if None; ROS arguments follow --ros-args.
+        args: Command line (program name first), sys.argv if None (then, as run_node, the process
+            dies with its parent); ROS arguments follow --ros-args.
 
     Returns:
         0 after a clean stop, 2 if the arguments or parameters are invalid.
@@ -106,6 +113,8 @@ def run_simulator(args: list[str] | None = None) -> int:
     from .node import STOP_POLL_S, SWITCH_INTERVAL_S, CraneSimNode
 
     argv = sys.argv if args is None else args
+    if args is None:
+        follow_parent()
     prog = 'crane_sim'
     try:
         # Parameter files first: a one-line error naming file and parameter, not rcl's log.
@@ -115,7 +124,7 @@ def run_simulator(args: list[str] | None = None) -> int:
         print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
         return 2
     stop = threading.Event()
-    previous = {sig: signal.signal(sig, lambda signum, frame: stop.set()) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.set()) for sig in stop_signals()}
     node = None
     try:
         try:

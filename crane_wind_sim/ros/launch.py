@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import IO
 
 from ..errors import LaunchError, LaunchTimeout
+from ..process import die_with_parent
 
 __all__ = [
     'DEFAULT_DOMAIN_IDS',
@@ -32,6 +33,7 @@ __all__ = [
     'Launched',
     'domain_ids',
     'isolated_domain',
+    'stop_all',
     'wait_for',
 ]
 
@@ -116,6 +118,17 @@ def wait_for(condition: Callable[[], bool], spin: Callable[[], None], *, timeout
         spin()
 
 
+def _child_setup(launcher: int, preexec: Callable[[], None] | None) -> Callable[[], None]:
+    """Return what a child runs before it starts: die with its launcher, then preexec."""
+
+    def setup() -> None:
+        die_with_parent(signal.SIGTERM, parent=launcher)
+        if preexec is not None:
+            preexec()
+
+    return setup
+
+
 class Launched:
     """A child process, its output in a log file: the one way the package and its tests start processes.
 
@@ -126,7 +139,11 @@ class Launched:
     def __init__(self, args: Sequence[str], *, name: str, log_dir: Path | None = None,
                  env: Mapping[str, str] | None = None, cwd: Path | None = None, stderr_apart: bool = False,
                  preexec: Callable[[], None] | None = None) -> None:
-        """Start args with os.environ and env on top (preexec runs in the child before it starts)."""
+        """Start args with os.environ and env on top (preexec runs in the child before it starts).
+
+        The child gets SIGTERM when this process dies (:func:`~crane_wind_sim.process.die_with_parent`),
+        so that it never outlives its launcher, even one killed with SIGKILL.
+        """
         self.name = name
         self.args = [str(a) for a in args]
         self.log: Path | None = None
@@ -140,7 +157,7 @@ class Launched:
             self.args, env={**os.environ, 'PYTHONUNBUFFERED': '1', **(env or {})}, cwd=cwd,
             stdin=subprocess.DEVNULL, stdout=self._log_file,
             stderr=self._err_file if self._err_file is not None else subprocess.STDOUT,
-            text=True, preexec_fn=preexec,  # noqa: PLW1509 - a test's preexec (a resource limit)
+            text=True, preexec_fn=_child_setup(os.getpid(), preexec),  # noqa: PLW1509 - prctl, then a test's preexec
         )
 
     @staticmethod
@@ -214,3 +231,21 @@ class Launched:
         if self.running:
             self.popen.kill()
         return self.popen.wait()
+
+
+def stop_all(processes: Sequence[Launched], sig: int = signal.SIGINT, *, timeout: float = 20.0) -> list[int]:
+    """Send sig to every process at once, wait for all (SIGKILL after timeout s); return their codes.
+
+    One deadline for all: a graph of n processes stops in the time of its slowest, not of their sum.
+    """
+    for p in processes:
+        if p.running:
+            p.popen.send_signal(sig)
+    deadline = time.monotonic() + timeout
+    codes = []
+    for p in processes:  # sig once only: a second Ctrl-C can cut a child's own clean-up short
+        try:
+            codes.append(p.popen.wait(timeout=max(0.0, deadline - time.monotonic())))
+        except subprocess.TimeoutExpired:
+            codes.append(p.kill())
+    return codes

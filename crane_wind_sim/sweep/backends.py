@@ -26,6 +26,7 @@ from collections.abc import Iterable
 from typing import Any, Protocol
 
 from ..package import __version__
+from ..process import die_with_parent
 from .errors import SweepError
 from .runs import RunDef
 from .simulate import RunResult, execute_run, warm_up
@@ -104,31 +105,9 @@ class SerialBackend:
         """Nothing to stop."""
 
 
-PR_SET_PDEATHSIG = 1
-"""prctl(2) option: the signal the calling process gets when its parent dies (Linux)."""
-
-
-def die_with_parent(parent: int | None) -> None:
-    """Have the kernel SIGKILL this process when its parent dies (Linux; elsewhere nothing).
-
-    A sweep killed with SIGKILL cannot stop its pool: without this its workers would live on,
-    taking cores. parent is the pid this process was forked from: if it is already gone (it died
-    before the call), exit at once.
-    """
-    try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-    except (OSError, AttributeError):  # pragma: no cover - not Linux
-        return
-    if parent is not None and os.getppid() != parent:
-        os._exit(1)
-
-
 def _worker_init(warm: bool, parent: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops the pool
-    die_with_parent(parent)
+    die_with_parent(signal.SIGKILL, parent=parent)  # a worker holds nothing to close
     if warm:
         warm_up()
 

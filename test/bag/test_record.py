@@ -178,9 +178,9 @@ def test_use_sim_time_without_clock_fails_and_leaves_nothing(tmp_path: Path) -> 
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_signal_closes_the_bag_complete(tmp_path: Path, sig: int) -> None:
-    """Ctrl-C and SIGTERM end the recorder with exit 0 and a complete bag of every message."""
+    """Ctrl-C, SIGTERM and SIGHUP end the recorder with exit 0 and a complete bag of every message."""
     bag = tmp_path / 'rec'
     recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.2', '/wind/speed'])
     try:

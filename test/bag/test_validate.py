@@ -22,7 +22,7 @@ from crane_wind_sim.bag.compare import Tolerances, variation
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from crane_wind_sim.bag.qos import dump_qos
 from crane_wind_sim.bag.shipped import GOLDEN_BAGS
-from crane_wind_sim.bag.validate import compare_runs, validate
+from crane_wind_sim.bag.validate import compare_runs, format_report, validate
 from crane_wind_sim.cli import main
 from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
@@ -266,6 +266,25 @@ def test_live_wind_inputs_are_aligned_to_the_node_load_wind(tunnel_run: Path, tm
     assert unaligned.aligned == 0
     assert unaligned.wind_ticks is not None and unaligned.wind_ticks[0] > 0
     assert max(q.max for q in unaligned.quantities) > 0.0
+
+
+def test_live_wind_inputs_the_recorder_logged_late_are_moved_back(tunnel_run: Path, tmp_path: Path) -> None:
+    """A busy recorder logs wind inputs ticks after the node took them: load/wind moves them back."""
+    place = receive_times(tunnel_run)
+    lag = 3 * DT  # one wind sample in two logged three ticks after the tick that took it
+
+    def times(topic: str, log_ns: int, data: bytes) -> int:
+        received = place(topic, log_ns, data)
+        return received + lag if topic == '/wind/speed' and log_ns % (2 * STEP) == STEP else received
+
+    live = copy_bag(tunnel_run, tmp_path / 'live', times=times,
+                    custom={**read_custom_data(tunnel_run), SOURCE_KEY: 'record', LOG_TIME_KEY: 'receive'})
+    report = validate(live, tolerance_pct=1e-9)
+    assert report.aligned >= 25  # 3 s of 20 Hz wind, every other sample late
+    assert report.wind_ticks == (0, 300)
+    assert report.passed, format_report(report)
+    unaligned = validate(live, align_wind=False)
+    assert unaligned.wind_ticks is not None and unaligned.wind_ticks[0] >= 25 * 3
 
 
 # Scales that mean something, exact replays, comparing two runs ----------------------------

@@ -39,9 +39,9 @@ def write_params(path: Path, body: str) -> Path:
     return path
 
 
-@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT], ids=['SIGTERM', 'SIGINT'])
+@pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGINT, signal.SIGHUP], ids=['SIGTERM', 'SIGINT', 'SIGHUP'])
 def test_executable_publishes_in_sim_time_and_stops_cleanly(ros_domain_id: int, sig: int) -> None:
-    """The executable publishes outputs, /clock and /diagnostics in sim time; SIGTERM/SIGINT exit 0."""
+    """The executable publishes outputs, /clock and /diagnostics in sim time; SIGTERM/SIGINT/SIGHUP exit 0."""
     node = Process(ros_args({'publish_clock': True, 'diagnostics_rate_hz': 5.0}))
     try:
         with probing(ros_domain_id) as h:

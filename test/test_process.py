@@ -1,0 +1,146 @@
+"""crane_wind_sim.process: nothing the package starts outlives its parent, however the parent ends."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+from crane_wind_sim import process
+from crane_wind_sim.bag import read_custom_data
+from crane_wind_sim.bag.keys import STATE_KEY
+from crane_wind_sim.ros.launch import Launched, stop_all
+
+ROOT = Path(__file__).resolve().parents[1]
+GONE_S = 5.0
+"""How soon a child must be gone after its parent was killed, s."""
+
+
+def alive(pid: int) -> bool:
+    """Tell whether pid runs (exists and is no zombie)."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
+    except (OSError, IndexError):
+        return False
+
+
+def wait_until(condition: Callable[[], bool], *, timeout: float, what: str) -> None:
+    """Wait until condition() holds; fail naming what after timeout s."""
+    deadline = time.monotonic() + timeout
+    while not condition():
+        if time.monotonic() > deadline:
+            pytest.fail(f'not within {timeout:g} s: {what}')
+        time.sleep(0.02)
+
+
+def read_line(stream: object, *, timeout: float, what: str) -> str:
+    """Read one line of a pipe within timeout s (the parent prints its child's pid, then waits)."""
+    import selectors
+
+    with selectors.DefaultSelector() as sel:
+        sel.register(stream, selectors.EVENT_READ)  # type: ignore[arg-type]
+        if not sel.select(timeout):
+            pytest.fail(f'not within {timeout:g} s: {what}')
+    return stream.readline()  # type: ignore[attr-defined, no-any-return]
+
+
+@pytest.fixture
+def parent() -> Iterator[Callable[[str], tuple[subprocess.Popen[str], int]]]:
+    """Start a Python parent running a script that prints its child's pid; yield (parent, child pid)."""
+    started: list[tuple[subprocess.Popen[str], int]] = []
+
+    def start(script: str) -> tuple[subprocess.Popen[str], int]:
+        proc = subprocess.Popen([sys.executable, '-c', script], cwd=ROOT, stdin=subprocess.DEVNULL,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        child = int(read_line(proc.stdout, timeout=60.0, what="the parent to print its child's pid"))
+        started.append((proc, child))
+        return proc, child
+
+    yield start
+    for proc, child in started:
+        proc.kill()
+        proc.communicate()
+        if alive(child):
+            os.kill(child, signal.SIGKILL)
+
+
+def test_a_launched_child_dies_with_its_killed_launcher(parent: Callable[[str], tuple[subprocess.Popen[str], int]]) -> None:
+    """SIGKILL of a process that started a Launched child: the kernel stops the child (SIGTERM)."""
+    proc, child = parent(
+        'import sys, time\n'
+        'from crane_wind_sim.ros.launch import Launched\n'
+        "child = Launched([sys.executable, '-c', 'import time; time.sleep(600)'], name='sleeper')\n"
+        'print(child.pid, flush=True)\n'
+        'time.sleep(600)\n'
+    )
+    assert alive(child)
+    proc.kill()
+    proc.wait()
+    wait_until(lambda: not alive(child), timeout=GONE_S, what=f'the orphaned child {child} to die')
+
+
+def test_a_command_dies_with_its_parent_and_closes_its_bag(
+    parent: Callable[[str], tuple[subprocess.Popen[str], int]], ros_domain_id: int, tmp_path: Path
+) -> None:
+    """crane-wind-sim record started by a plain Popen: its parent's death stops it as SIGTERM does."""
+    bag = tmp_path / 'rec'
+    proc, child = parent(
+        'import subprocess, sys, time\n'
+        f"rec = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim', 'record', '-o', {str(bag)!r},"
+        " '--flush-interval', '0.2', '/wind/speed'], stdin=subprocess.DEVNULL)\n"
+        'print(rec.pid, flush=True)\n'
+        'time.sleep(600)\n'
+    )
+    wait_until(lambda: (bag / 'metadata.yaml').is_file(), timeout=60.0, what='the recorder to open its bag')
+    proc.kill()
+    proc.wait()
+    wait_until(lambda: not alive(child), timeout=GONE_S + 10.0, what=f'the orphaned recorder {child} to stop')
+    assert STATE_KEY not in read_custom_data(bag)  # closed complete, not left as after a crash
+    _, err = proc.communicate()  # the recorder's stderr too: it inherited its parent's
+    assert 'Traceback' not in err, err[-2000:]
+
+
+def test_under_nohup_sighup_is_no_stop_signal() -> None:
+    """SIGHUP ignored (nohup): the process is meant to outlive its shell; else SIGHUP stops it."""
+    previous = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        assert process.detached()
+        assert process.stop_signals() == (signal.SIGINT, signal.SIGTERM)
+    finally:
+        signal.signal(signal.SIGHUP, previous)
+    if previous is not signal.SIG_IGN:
+        assert not process.detached()
+        assert process.stop_signals() == (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def test_stops_as_interrupt_turns_sigterm_and_sighup_into_keyboard_interrupt() -> None:
+    """Inside the block SIGTERM and SIGHUP raise KeyboardInterrupt; after it the old handlers are back."""
+    before = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        with pytest.raises(KeyboardInterrupt), process.stops_as_interrupt():
+            signal.raise_signal(sig)
+    assert {s: signal.getsignal(s) for s in before} == before
+
+
+def test_stop_all_stops_a_graph_in_the_time_of_its_slowest() -> None:
+    """stop_all signals every process before it waits: n stubborn processes cost one timeout, not n."""
+    stubborn = ('import signal, sys, time; signal.signal(signal.SIGINT, signal.SIG_IGN);'
+                ' print("ready", flush=True); time.sleep(600)')
+    procs = [Launched([sys.executable, '-c', stubborn], name=f'stubborn{i}') for i in range(3)]
+    try:
+        for p in procs:
+            wait_until(lambda p=p: 'ready' in p.output(), timeout=60.0, what=f'{p.name} to start')
+        start = time.monotonic()
+        codes = stop_all(procs, timeout=2.0)
+        took = time.monotonic() - start
+    finally:
+        for p in procs:
+            p.kill()
+    assert codes == [-signal.SIGKILL] * 3
+    assert took < 4.0, f'{took:.2f} s for three processes with a 2 s timeout (one after the other: 6 s)'
