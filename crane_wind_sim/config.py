@@ -8,6 +8,7 @@ dataclasses. Types are strict as in ROS: a double parameter given as 1200 (an in
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections.abc import Iterable, Mapping
@@ -272,6 +273,39 @@ def kind_of(value: Any) -> str:
 _kind_of = kind_of  # its former, private name
 
 
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """Return " (did you mean 'x'?)" with the known name closest to name (difflib), '' if none is close."""
+    close = difflib.get_close_matches(name, list(known), n=1)
+    return f' (did you mean {close[0]!r}?)' if close else ''
+
+
+_YAML_SPELLING = {'nan': '.nan', 'inf': '.inf', '+inf': '.inf', 'infinity': '.inf', '-inf': '-.inf',
+                  '-infinity': '-.inf'}
+"""What is written for a NaN or an infinity that YAML (and so ROS) reads as a string -> its YAML spelling."""
+
+
+def wrong_type(name: str, kind: str, value: Any, *, finite: bool = False) -> str:
+    """Return the message for a parameter of ROS type kind given a value of another type.
+
+    It hints at the spelling where one is likely meant: 1200 for a double wants a decimal point,
+    and nan, inf or -inf are strings in YAML, whose double spellings are .nan, .inf and -.inf.
+
+    Args:
+        name: The parameter.
+        kind: Its type ('double', ...).
+        value: The value given.
+        finite: The parameter refuses NaN and infinities anyway (the hint says so).
+    """
+    got = kind_of(value)
+    hint = ''
+    if kind == 'double' and got == 'integer':
+        hint = ' (write it with a decimal point)'
+    elif kind == 'double' and isinstance(value, str) and value.strip().lower() in _YAML_SPELLING:
+        spelled = _YAML_SPELLING[value.strip().lower()]
+        hint = f' (YAML spells it {spelled}{", but the parameter must be finite" if finite else ""})'
+    return f'parameter {name!r} must be a {kind}, got {got} {value!r}{hint}'
+
+
 def check_value(name: str, value: Any) -> Any:
     """Return value if it suits the parameter called name.
 
@@ -282,15 +316,13 @@ def check_value(name: str, value: Any) -> Any:
         return value
     spec = SPECS.get(name)
     if spec is None:
-        msg = f'unknown parameter {name!r}'
+        msg = f'unknown parameter {name!r}{did_you_mean(name, SPECS)}'
         raise ParameterError(msg)
     kind = kind_of(value)
     if spec.kind.endswith('_array') and isinstance(value, (list, tuple)) and not value:
         kind = spec.kind
     if kind != spec.kind:
-        hint = ' (write it with a decimal point)' if spec.kind == 'double' and kind == 'integer' else ''
-        msg = f'parameter {name!r} must be a {spec.kind}, got {kind} {value!r}{hint}'
-        raise ParameterError(msg)
+        raise ParameterError(wrong_type(name, spec.kind, value, finite=True))
     if spec.kind == 'double':
         check_double(spec, name, value)
     if spec.kind == 'double_array':

@@ -220,7 +220,8 @@ class CraneSimNode(Node):
             raise ParameterError(msg) from None
         leftover = sorted(n for n in self._parameter_overrides if not self.has_parameter(n))
         if leftover:
-            names = ', '.join(repr(n) for n in leftover)
+            declared = self.list_parameters([], 0).names
+            names = ', '.join(f'{n!r}{config.did_you_mean(n, declared)}' for n in leftover)
             msg = f'unknown parameter{"s" if len(leftover) > 1 else ""} {names} (no such topic or QoS policy)'
             raise ParameterError(msg)
         self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)  # type: ignore[arg-type]  # set by LoadParams

@@ -80,7 +80,7 @@ def start_values(overrides: Mapping[str, Any]) -> dict[str, Any]:
         except ParameterError:
             unknown.append(name)
     if unknown:
-        names = ', '.join(repr(n) for n in sorted(unknown))
+        names = ', '.join(f'{n!r}{config.did_you_mean(n, config.SPECS)}' for n in sorted(unknown))
         msg = f'unknown parameter{"s" if len(unknown) > 1 else ""} {names}'
         raise ParameterError(msg)
     values = config.defaults()
