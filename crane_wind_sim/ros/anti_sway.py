@@ -49,21 +49,25 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from geometry_msgs.msg import PointStamped, PoseStamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from .. import interface
+from ..config import ParamSpec
 from ..control import swing_frequency, zv_impulses, zvd_impulses
 from ..core import JOINT_NAMES, InputError, ParameterError
 from ..core.checks import number
-from .executable import run_node
+from .executable import Usage, declare, run_node
 
 NODE_NAME = 'anti_sway'
 OPERATOR_TOPIC = 'operator/joint_commands'
 COMMAND_TOPIC = 'joint_commands'
+JOINT_STATES_TOPIC = 'joint_states'
+POSE_TOPIC = 'load/pose'
+"""With swing_gain > 0 only, as TIP_TOPIC."""
+TIP_TOPIC = 'crane/boom_tip'
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 POSE = 'geometry_msgs/msg/PoseStamped'
 POINT = 'geometry_msgs/msg/PointStamped'
@@ -287,14 +291,7 @@ class AntiSwayNode(Node):
             ParameterError: A parameter out of range.
         """
         super().__init__(NODE_NAME, **kwargs)
-        defaults = ControllerParams()
-        values = {}
-        for name in ControllerParams._fields:
-            default = getattr(defaults, name)
-            kind = ParameterType.PARAMETER_STRING if isinstance(default, str) else ParameterType.PARAMETER_DOUBLE
-            descriptor = ParameterDescriptor(type=kind, read_only=True, description=_DESCRIPTIONS[name])
-            values[name] = self.declare_parameter(name, default, descriptor).value
-        self.controller = SlewController(ControllerParams(**values))
+        self.controller = SlewController(ControllerParams(**declare(self, PARAMETERS)))
         p = self.controller.params
         self._period_ns = round(_S / p.rate_hz) if p.rate_hz > 0.0 else 0
         self._next_ns: int | None = None
@@ -311,11 +308,11 @@ class AntiSwayNode(Node):
         # The operator's subscription first: when an operator command and an output tick are
         # both waiting, the executor takes the command first (lockstep determinism).
         self.create_subscription(JointState, OPERATOR_TOPIC, self._on_operator, qos, raw=True)
-        self.create_subscription(JointState, 'joint_states', partial(self._on_output, 'joints', JOINT_STATE), qos,
-                                 raw=True)
+        self.create_subscription(JointState, JOINT_STATES_TOPIC, partial(self._on_output, 'joints', JOINT_STATE),
+                                 qos, raw=True)
         if self._feedback:
-            self.create_subscription(PoseStamped, 'load/pose', partial(self._on_output, 'pose', POSE), qos, raw=True)
-            self.create_subscription(PointStamped, 'crane/boom_tip', partial(self._on_output, 'tip', POINT), qos,
+            self.create_subscription(PoseStamped, POSE_TOPIC, partial(self._on_output, 'pose', POSE), qos, raw=True)
+            self.create_subscription(PointStamped, TIP_TOPIC, partial(self._on_output, 'tip', POINT), qos,
                                      raw=True)
         self._publisher = self.create_publisher(JointState, COMMAND_TOPIC, qos)
         rate = f'{p.rate_hz:g} Hz' if p.rate_hz > 0.0 else 'every tick'
@@ -414,9 +411,25 @@ _DESCRIPTIONS = {
 }
 
 
+PARAMETERS = tuple(
+    ParamSpec(name, 'string' if isinstance(default, str) else 'double', default, _DESCRIPTIONS[name], read_only=True)
+    for name, default in ControllerParams()._asdict().items()
+)
+"""The node's parameters, as it declares them: ControllerParams' fields and defaults."""
+
+
+def usage() -> Usage:
+    """Return what anti_sway --help tells."""
+    topics = [('in', OPERATOR_TOPIC, JOINT_STATE), ('in', JOINT_STATES_TOPIC, JOINT_STATE),
+              ('in', f'{POSE_TOPIC} (swing_gain > 0)', POSE), ('in', f'{TIP_TOPIC} (swing_gain > 0)', POINT),
+              ('out', COMMAND_TOPIC, JOINT_STATE)]
+    return Usage(NODE_NAME, "An anti-sway slew controller between an operator's joint commands and the crane.",
+                 PARAMETERS, topics, 'docs/testing-controllers.md')
+
+
 def main(args: list[str] | None = None) -> int:
-    """Run the controller until Ctrl-C or SIGTERM; return the exit code (2 on bad parameters)."""
-    return run_node(NODE_NAME, AntiSwayNode, (ParameterError, InvalidParameterTypeException), args)
+    """Run the controller until Ctrl-C or SIGTERM; return the exit code (2 on bad parameters or arguments)."""
+    return run_node(NODE_NAME, AntiSwayNode, (ParameterError, InvalidParameterTypeException), args, usage=usage)
 
 
 if __name__ == '__main__':

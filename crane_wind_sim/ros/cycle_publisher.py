@@ -38,7 +38,6 @@ from collections.abc import Iterator, Sequence
 from typing import Any
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.duration import Duration
 from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.node import Node
@@ -47,10 +46,11 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from .. import interface
+from ..config import ParamSpec
 from ..control import PAPER_CYCLE, RAMP_S, Move, cycle_velocities
 from ..core import JOINT_NAMES, ParameterError
 from ..core.checks import number
-from .executable import run_node
+from .executable import Usage, declare, run_node
 
 NODE_NAME = 'cycle_publisher'
 TOPIC = 'joint_commands'
@@ -175,8 +175,22 @@ def command_schedule(
     yield t_ns, topic, command_at(moves, end_ns / _S, stamp_ns=t_ns, ramp=ramp)
 
 
-def _descriptor(kind: int, description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(type=kind, description=description, read_only=True)
+PARAMETERS = (
+    ParamSpec('joints', 'string_array', [m.joint for m in PAPER_CYCLE], 'Joint of each move.', read_only=True),
+    ParamSpec('starts', 'double_array', [m.start for m in PAPER_CYCLE], 'Start of each move, s.', read_only=True),
+    ParamSpec('ends', 'double_array', [m.end for m in PAPER_CYCLE], 'End of each move (at rest), s.',
+              read_only=True),
+    ParamSpec('speeds', 'double_array', [m.speed for m in PAPER_CYCLE],
+              'Commanded speed of each move, rad/s or m/s (signed).', read_only=True),
+    ParamSpec('ramp', 'double', RAMP_S, 'The command ends this long before its move, s.', read_only=True),
+    ParamSpec('speed_scale', 'double', 1.0, 'Factor on every speed.', read_only=True),
+    ParamSpec('start_time', 'double', -1.0,
+              "Cycle t = 0 at this time of the node's clock, s; < 0: first clock reading.", read_only=True),
+    ParamSpec('rate_hz', 'double', DEFAULT_RATE_HZ, 'Command rate, Hz (node clock).', read_only=True),
+    ParamSpec('loop', 'bool', False, 'Repeat the cycle forever.', read_only=True),
+    ParamSpec('start_on_request', 'bool', False, 'Start at a call of ~/start.', read_only=True),
+)
+"""The node's parameters, as it declares them (the moves default to the paper's cycle)."""
 
 
 class CyclePublisher(Node):
@@ -189,31 +203,14 @@ class CyclePublisher(Node):
             ParameterError: The moves or another parameter are invalid.
         """
         super().__init__(NODE_NAME, **kwargs)
-        string_array, double_array = ParameterType.PARAMETER_STRING_ARRAY, ParameterType.PARAMETER_DOUBLE_ARRAY
-        double, boolean = ParameterType.PARAMETER_DOUBLE, ParameterType.PARAMETER_BOOL
-        paper = PAPER_CYCLE
-        joints = self.declare_parameter(
-            'joints', [m.joint for m in paper], _descriptor(string_array, 'Joint of each move.')).value
-        starts = self.declare_parameter(
-            'starts', [m.start for m in paper], _descriptor(double_array, 'Start of each move, s.')).value
-        ends = self.declare_parameter(
-            'ends', [m.end for m in paper], _descriptor(double_array, 'End of each move (at rest), s.')).value
-        speeds = self.declare_parameter(
-            'speeds', [m.speed for m in paper],
-            _descriptor(double_array, 'Commanded speed of each move, rad/s or m/s (signed).')).value
-        self._ramp = float(self.declare_parameter(
-            'ramp', RAMP_S, _descriptor(double, 'The command ends this long before its move, s.')).value)
-        scale = float(self.declare_parameter(
-            'speed_scale', 1.0, _descriptor(double, 'Factor on every speed.')).value)
-        start = float(self.declare_parameter(
-            'start_time', -1.0,
-            _descriptor(double, "Cycle t = 0 at this time of the node's clock, s; < 0: first clock reading.")).value)
-        rate = float(self.declare_parameter(
-            'rate_hz', DEFAULT_RATE_HZ, _descriptor(double, 'Command rate, Hz (node clock).')).value)
-        self._loop = bool(self.declare_parameter(
-            'loop', False, _descriptor(boolean, 'Repeat the cycle forever.')).value)
-        self._on_request = bool(self.declare_parameter(
-            'start_on_request', False, _descriptor(boolean, 'Start at a call of ~/start.')).value)
+        values = declare(self, PARAMETERS)
+        joints, starts, ends, speeds = (values[n] for n in ('joints', 'starts', 'ends', 'speeds'))
+        self._ramp = float(values['ramp'])
+        scale = float(values['speed_scale'])
+        start = float(values['start_time'])
+        rate = float(values['rate_hz'])
+        self._loop = bool(values['loop'])
+        self._on_request = bool(values['start_on_request'])
         if not 0.0 < rate <= 1000.0:
             msg = f'rate_hz must be in (0, 1000] Hz, got {rate!r}'
             raise ParameterError(msg)
@@ -315,7 +312,14 @@ def main(args: list[str] | None = None) -> int:
         NODE_NAME, CyclePublisher, (ParameterError, InvalidParameterTypeException), args,
         done=lambda node: node.done,
         finish=lambda node: node.wait_acknowledged(2.0),  # the final zeros reach the subscribers first
+        usage=usage,
     )
+
+
+def usage() -> Usage:
+    """Return what cycle_publisher --help tells."""
+    return Usage(NODE_NAME, 'Sends a working cycle of trapezoidal joint moves as joint commands; exits at its end.',
+                 PARAMETERS, [('out', TOPIC, MSGTYPE)], 'docs/testing-controllers.md')
 
 
 if __name__ == '__main__':

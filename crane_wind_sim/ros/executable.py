@@ -2,26 +2,136 @@
 
 run_simulator() is the crane_sim executable (its executor in a thread of its own, parameter
 files checked first); the wind publisher, the cycle publisher and the anti-sway controller run
-their node through run_node().
+their node through run_node() and declare their parameters from a table of config.ParamSpec
+(declare()). All four read their command line as ROS tools do (command_line()): --help or -h
+prints the usage, the parameters with their defaults, the topics and the reference page, and
+exits 0 before ROS starts; any other argument outside --ros-args ends them with exit 2. The small
+ones warn of a parameter given for them that they do not declare (the simulator refuses it).
 """
 
 from __future__ import annotations
 
 import gc
+import shlex
 import signal
 import sys
 import threading
-from collections.abc import Callable
-from typing import TypeVar
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple, TypeVar
 
 import rclpy
+from rclpy.exceptions import InvalidParameterTypeException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from .. import config
 from ..errors import ParameterError, one_line
 
 N = TypeVar('N', bound=Node)
+
+
+class Usage(NamedTuple):
+    """What an executable's --help tells."""
+
+    prog: str
+    summary: str
+    """One sentence: what the executable does."""
+    parameters: Sequence[config.ParamSpec]
+    """The parameters its node declares (the table it declares them from)."""
+    topics: Sequence[tuple[str, str, str]]
+    """(direction: 'in', 'out', ..., topic, message type) of the topics it uses."""
+    doc: str
+    """The reference page, relative to the source tree (docs/...)."""
+
+
+def _yaml(value: Any) -> str:
+    """Return a parameter value as it is written after -p NAME:= (YAML, as ROS reads it)."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_yaml(v) for v in value) + ']'
+    return repr(value)  # a string quoted; a double with its decimal point
+
+
+def help_text(usage: Usage) -> str:
+    """Return the --help text of an executable: usage, parameters, topics and reference page."""
+    lines = [
+        f'usage: {usage.prog} [-h] [--ros-args [-p NAME:=VALUE]... [--params-file FILE]... [-r FROM:=TO]...]',
+        '',
+        usage.summary,
+        '',
+        'ROS parameters (after --ros-args; YAML values: a double has a decimal point, NaN and',
+        'infinities are .nan, .inf, -.inf; "fixed": read-only after start):',
+    ]
+    for spec in usage.parameters:
+        fixed = ', fixed' if spec.read_only else ''
+        lines.append(f'  {spec.name} = {_yaml(spec.default)}  ({spec.kind}{fixed})')
+        lines.append(f'      {spec.description}')
+    if usage.topics:
+        lines += ['', 'Topics (relative to the namespace):']
+        width = max(len(d) for d, _, _ in usage.topics)
+        name_width = max(len(t) for _, t, _ in usage.topics)
+        lines += [f'  {d:<{width}}  {t:<{name_width}}  {m.replace("/msg/", "/")}' for d, t, m in usage.topics]
+    lines += ['', f'Reference: {usage.doc} (in the crane_wind_sim sources)']
+    return '\n'.join(lines)
+
+
+def command_line(usage: Callable[[], Usage], args: list[str] | None) -> int | None:
+    """Read an executable's own arguments (those outside --ros-args); return an exit code, or None to go on.
+
+    --help or -h prints help_text(usage()) and gives 0; any other argument prints one line on
+    stderr and gives 2. Neither starts ROS. Malformed --ros-args are left to rclpy.init.
+
+    Args:
+        usage: Makes the executable's Usage (called only for --help or an error line).
+        args: Command line (program name first), sys.argv if None.
+    """
+    argv = sys.argv if args is None else args
+    try:
+        extra = rclpy.utilities.remove_ros_args(argv)[1:]
+    except Exception:  # noqa: BLE001 - rcl refuses malformed --ros-args; rclpy.init reports it
+        return None
+    if '-h' in extra or '--help' in extra:
+        print(help_text(usage()))
+        return 0
+    if extra:
+        prog = usage().prog
+        print(f'{prog}: error: unexpected argument(s) {shlex.join(extra)} (ROS parameters go after --ros-args)',
+              file=sys.stderr)
+        return 2
+    return None
+
+
+def declare(node: Node, specs: Sequence[config.ParamSpec]) -> dict[str, Any]:
+    """Declare a small node's parameters from their specs; return their values by name.
+
+    Raises:
+        ParameterError: A value given for one is of another type (the message hints at its spelling).
+    """
+    from .parameters import descriptor  # the simulator's module: loaded by the small nodes only
+
+    values = {}
+    for spec in specs:
+        try:
+            values[spec.name] = node.declare_parameter(spec.name, spec.default, descriptor(spec)).value
+        except InvalidParameterTypeException:
+            given = node._parameter_overrides[spec.name].value  # noqa: SLF001 - what was given for it
+            raise ParameterError(config.wrong_type(spec.name, spec.kind, given)) from None
+    return values
+
+
+def warn_unknown(node: Node) -> list[str]:
+    """Log a warning for each parameter given for the node (command line, parameter files) that it does not declare.
+
+    Returns:
+        Their names, sorted.
+    """
+    declared = node.list_parameters([], 0).names
+    unknown = sorted(n for n in node._parameter_overrides if not node.has_parameter(n))  # noqa: SLF001
+    for name in unknown:
+        node.get_logger().warning(f'unknown parameter {name!r} ignored{config.did_you_mean(name, declared)}')
+    return unknown
 
 
 def run_node(
@@ -32,6 +142,7 @@ def run_node(
     *,
     done: Callable[[N], bool] | None = None,
     finish: Callable[[N], object] | None = None,
+    usage: Callable[[], Usage],
 ) -> int:
     """Build a node and spin it until Ctrl-C or SIGTERM, or until done(node); return the exit code.
 
@@ -42,10 +153,14 @@ def run_node(
         args: Command line (program name first), sys.argv if None.
         done: Checked between callbacks: True ends the run (then finish(node), if given).
         finish: Called once done(node) is true, before the node is destroyed.
+        usage: Makes what --help prints (command_line()).
 
     Returns:
-        0 after a clean stop, 2 if make raised one of errors.
+        0 after a clean stop or --help, 2 if make raised one of errors or on a stray argument.
     """
+    code = command_line(usage, args)
+    if code is not None:
+        return code
     argv = sys.argv if args is None else args
     rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
@@ -55,6 +170,7 @@ def run_node(
         except errors as exc:
             print(f'{name}: error: {one_line(exc)}', file=sys.stderr)
             return 2
+        warn_unknown(node)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         try:
@@ -107,6 +223,9 @@ def run_simulator(args: list[str] | None = None) -> int:
 
     argv = sys.argv if args is None else args
     prog = 'crane_sim'
+    code = command_line(simulator_usage, argv)
+    if code is not None:
+        return code
     try:
         # Parameter files first: a one-line error naming file and parameter, not rcl's log.
         for path in param_files(argv):
@@ -122,10 +241,6 @@ def run_simulator(args: list[str] | None = None) -> int:
             rclpy.init(args=argv, signal_handler_options=SignalHandlerOptions.NO)
         except Exception as exc:  # noqa: BLE001 - rcl refuses malformed --ros-args with RCLError
             print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
-            return 2
-        extra = rclpy.utilities.remove_ros_args(argv)[1:]
-        if extra:
-            print(f'{prog}: error: unexpected arguments {extra!r} (parameters go after --ros-args)', file=sys.stderr)
             return 2
         try:
             node = CraneSimNode()
@@ -152,3 +267,17 @@ def run_simulator(args: list[str] | None = None) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
 
+
+def simulator_usage() -> Usage:
+    """Return what crane_sim --help tells: config.PARAMETERS and the topics of crane_wind_sim.interface."""
+    from .. import interface, markers
+
+    groups = (('in', interface.INPUTS.values()), ('out', [*interface.OUTPUTS.values(), markers.TOPIC]),
+              ('applied', interface.APPLIED.values()))
+    return Usage(
+        'crane_sim',
+        f'The crane simulator: the crane and its load under wind, live (node name {config.NODE_NAME}).',
+        config.PARAMETERS,
+        [(d, t.name, t.msgtype) for d, topics in groups for t in topics],
+        'docs/interface.md',
+    )

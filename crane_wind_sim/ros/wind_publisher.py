@@ -22,24 +22,29 @@ from __future__ import annotations
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped
-from rcl_interfaces.msg import ParameterDescriptor, ParameterType
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
 from .. import interface
+from ..config import ParamSpec
 from ..core import InputError, ParameterError
 from ..wind_spec import WindSpec, messages, parse_wind_spec
-from .executable import run_node
+from .executable import Usage, declare, run_node
 
 NODE_NAME = 'wind_publisher'
 DEFAULT_SOURCE = 'constant:speed=0'
+PARAMETERS = (
+    ParamSpec('source', 'string', DEFAULT_SOURCE,
+              'Wind spec: KIND[:KEY=VALUE,...] (see wind_spec.SPEC_HELP; crane-wind-sim simulate --help).',
+              read_only=True),
+    ParamSpec('frame_id', 'string', 'world', 'Frame of wind/velocity.', read_only=True),
+)
+"""The node's parameters, as it declares them (use_sim_time is ROS's own)."""
+KEYS = ('wind_speed', 'wind_velocity')
+"""The topics it may publish (interface.INPUTS of the simulator): the spec's topic= picks them."""
 
 _CLASSES: dict[str, Any] = {'wind_speed': Float64, 'wind_velocity': Vector3Stamped}
-
-
-def _descriptor(kind: int, description: str) -> ParameterDescriptor:
-    return ParameterDescriptor(type=kind, description=description, read_only=True)
 
 
 class WindPublisher(Node):
@@ -53,14 +58,9 @@ class WindPublisher(Node):
             InputError: The spec's recorded file is missing or malformed.
         """
         super().__init__(NODE_NAME, **kwargs)
-        source = self.declare_parameter(
-            'source', DEFAULT_SOURCE,
-            _descriptor(ParameterType.PARAMETER_STRING, 'Wind spec: KIND[:KEY=VALUE,...] (see wind_spec.SPEC_HELP).'),
-        ).value
-        self._frame_id = self.declare_parameter(
-            'frame_id', 'world', _descriptor(ParameterType.PARAMETER_STRING, 'Frame of wind/velocity.'),
-        ).value
-        self._spec: WindSpec = parse_wind_spec(str(source))
+        values = declare(self, PARAMETERS)
+        self._frame_id = values['frame_id']
+        self._spec: WindSpec = parse_wind_spec(str(values['source']))
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self._origin_ns = 0 if self._sim_time else self.get_clock().now().nanoseconds
         qos = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -90,9 +90,17 @@ class WindPublisher(Node):
             self._publishers_by_key[key].publish(interface.serialize(msg))
 
 
+def usage() -> Usage:
+    """Return what wind_publisher --help tells."""
+    return Usage(
+        NODE_NAME, 'Publishes a wind source (a wind spec) on the anemometer topics at a fixed rate.', PARAMETERS,
+        [('out', interface.INPUTS[k].name, interface.INPUTS[k].msgtype) for k in KEYS], 'docs/testing-controllers.md',
+    )
+
+
 def main(args: list[str] | None = None) -> int:
-    """Run the node until Ctrl-C or SIGTERM; return the exit code (2 on a bad source)."""
-    return run_node(NODE_NAME, WindPublisher, (ParameterError, InputError), args)
+    """Run the node until Ctrl-C or SIGTERM; return the exit code (2 on a bad source or argument)."""
+    return run_node(NODE_NAME, WindPublisher, (ParameterError, InputError), args, usage=usage)
 
 
 if __name__ == '__main__':
