@@ -26,6 +26,11 @@ Pausing:
     ``~/toggle_paused`` (std_srvs/Trigger). ``start_paused`` waits for ``~/resume`` (or Enter,
     when stdin is a terminal: each line toggles), so a test or a launch file can resume once its
     subscribers are matched; a CI run has no stdin and uses the service.
+
+Matching:
+    The player logs a line ``/wind/velocity: matched by 2 subscriptions`` whenever the number of
+    subscriptions a played topic's publisher is matched with changes (its own DDS view, which can
+    trail the ROS graph). Resume after that line and the first messages reach every subscriber.
 """
 
 from __future__ import annotations
@@ -67,6 +72,8 @@ DEFAULT_DEPTH = 10
 NODE_NAME = 'crane_wind_sim_player'
 CLOCK_TOPIC = '/clock'
 _S = 1_000_000_000
+MATCHES_PERIOD_NS = 50_000_000
+"""How often the player looks at its publishers' matched subscriptions (report_matches), ns."""
 
 
 class PlayOptions(NamedTuple):
@@ -306,6 +313,20 @@ class Player(Node):
         self.create_service(Trigger, '~/pause', self._on_pause)
         self.create_service(Trigger, '~/resume', self._on_resume)
         self.create_service(Trigger, '~/toggle_paused', self._on_toggle)
+        self._matched = dict.fromkeys(self.publishers_by_topic, 0)
+
+    def report_matches(self) -> None:
+        """Log each played topic (as published) whose number of matched subscriptions changed since the last call.
+
+        "matched" is the writer's own view (DDS): a subscription the ROS graph already lists may not
+        be matched yet, and best-effort messages published before that do not reach it. A test or a
+        launch file that must not lose the first messages resumes after the line it waits for.
+        """
+        for topic, publisher in self.publishers_by_topic.items():
+            count = publisher.get_subscription_count()
+            if count != self._matched[topic]:
+                self._matched[topic] = count
+                self._log(f'{publisher.topic_name}: matched by {count} subscription{"" if count == 1 else "s"}')
 
     def toggle(self) -> None:
         """Pause if playing, resume if paused."""
@@ -403,10 +424,15 @@ def play(
         clock_period = None if options.clock_hz is None else round(_S / options.clock_hz)
         next_clock = time.monotonic_ns()
 
+        next_matches = 0
+
         def wait_until(deadline: int | None) -> None:
             """Serve services and /clock until the deadline (None: until resumed)."""
-            nonlocal next_clock
+            nonlocal next_clock, next_matches
             while not stop.is_set():
+                if time.monotonic_ns() >= next_matches:  # at most every 50 ms
+                    node.report_matches()
+                    next_matches = time.monotonic_ns() + MATCHES_PERIOD_NS
                 if toggled.is_set():
                     toggled.clear()
                     node.toggle()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -139,6 +140,12 @@ class Command(Launched):
             self.kill()
             raise AssertionError(f'{self.args} did not end within {timeout:g} s:\n{self.stderr()}') from None
         return code, self.output(), self.stderr()
+
+
+def matched(log: str, topic: str) -> int:
+    """Return how many subscriptions the player's log last said a played topic is matched by (0 if none)."""
+    counts = re.findall(rf' {re.escape(topic)}: matched by (\d+) subscriptions?$', log, flags=re.MULTILINE)
+    return int(counts[-1]) if counts else 0
 
 
 def run(args: list[str], *, timeout: float = 60.0) -> subprocess.CompletedProcess[str]:

@@ -23,7 +23,7 @@ from crane_wind_sim.bag.shipped import ANEMOMETER_BAG, CRANE_GUSTS_BAG
 from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.resources import share_path
 
-from .ros_support import ROOT, Command, Probe, probe
+from .ros_support import ROOT, Command, Probe, matched, probe
 from .test_record import snapshot_count
 from .test_validate import altered_poses, copy_bag, shift, twist
 
@@ -62,7 +62,8 @@ def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> N
             p.until(lambda: p.publishers('/wind/velocity') and p.subscribers('/wind/velocity') >= 2,
                     what='the player, matched by the node and the recorder')
             p.until(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
-            time.sleep(0.3)  # best effort: let the matches settle
+            p.until(lambda: matched(player.stderr(), '/wind/velocity') >= 2,  # best effort: no message lost
+                    what="the player's wind matched by the node and the recorder")
             p.trigger('/crane_wind_sim_player/resume')
             code, _, err = player.wait()
             assert code == 0, err

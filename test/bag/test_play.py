@@ -84,11 +84,13 @@ def test_plays_with_recorded_timing_rate_and_qos(tmp_path: Path) -> None:
     with probe() as p:
         got = p.listen('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT)
         options = PlayOptions(bag=bag, rate=2.0, start_paused=True)
-        with in_thread(lambda stop: play(options, stop=stop, log=lambda _: None)) as out:
+        lines: list[str] = []
+        with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
             p.until(lambda: p.publishers('/wind/speed') > 0, what='the player')
             (info,) = p.node.get_publishers_info_by_topic('/wind/speed')
             assert info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-            time.sleep(0.3)  # best effort: let the match settle before resuming
+            p.until(lambda: '/wind/speed: matched by 1 subscription' in lines,  # best effort: none lost
+                    what="the player's /wind/speed matched by the probe")
             assert p.trigger('/crane_wind_sim_player/resume').message == 'playing'
             p.until(lambda: 'result' in out or len(got) == 20, what='20 messages')
             p.until(lambda: 'result' in out, what='the end of playback')
@@ -110,8 +112,9 @@ def test_topics_remap_offset_duration_and_clock(tmp_path: Path) -> None:
             bag=bag, topics=('/other',), remap=(('/other', '/renamed'),), start_offset_s=0.2,
             playback_duration_s=0.3, clock_hz=50.0, start_paused=True,
         )
-        with in_thread(lambda stop: play(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: p.publishers('/renamed') > 0 and p.subscribers('/renamed') > 0, what='the player')
+        lines: list[str] = []
+        with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
+            p.until(lambda: '/renamed: matched by 1 subscription' in lines, what="the player's /renamed matched")
             p.until(lambda: len(clock) >= 3, what='/clock while paused')
             p.trigger('/crane_wind_sim_player/resume')
             p.until(lambda: 'result' in out, what='the end of playback')
@@ -131,8 +134,9 @@ def test_pause_and_resume_services(tmp_path: Path) -> None:
     with probe() as p:
         got = p.listen('/other', 'std_msgs/msg/Float64')
         options = PlayOptions(bag=bag, topics=('/other',), start_paused=True)
-        with in_thread(lambda stop: play(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: p.subscribers('/other') > 0 and p.publishers('/other') > 0, what='the player')
+        lines: list[str] = []
+        with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
+            p.until(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
             assert p.trigger('/crane_wind_sim_player/toggle_paused').message == 'playing'
             p.until(lambda: len(got) >= 5, what='5 messages')
             assert p.trigger('/crane_wind_sim_player/pause').message == 'paused'
@@ -153,8 +157,9 @@ def test_loop_plays_again_until_stopped(tmp_path: Path) -> None:
     with probe() as p:
         got = p.listen('/other', 'std_msgs/msg/Float64')
         options = PlayOptions(bag=bag, topics=('/other',), loop=True, rate=5.0, start_paused=True)
-        with in_thread(lambda stop: play(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: p.subscribers('/other') > 0 and p.publishers('/other') > 0, what='the player')
+        lines: list[str] = []
+        with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
+            p.until(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
             p.trigger('/crane_wind_sim_player/resume')
             p.until(lambda: len(got) >= 12, what='more than two passes')
     assert values(got)[:12] == [-float(i % 5) for i in range(12)]

@@ -87,7 +87,8 @@ def test_records_types_qos_and_parameters(tmp_path: Path, storage: Storage) -> N
         other = p.node.create_publisher(Float64, '/not/recorded', 10)
         options = RecordOptions(out=bag, storage=storage, flush_interval_s=0.2)
         with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: p.subscribers('/wind/speed') and p.subscribers('/load/pose'), what='the recorder')
+            p.until(lambda: speed.get_subscription_count() and pose.get_subscription_count(),  # the writers' view
+                    what='the recorder matched by the publishers')
             start = time.time_ns()
             for i in range(20):
                 speed.publish(Float64(data=float(i)))
@@ -155,7 +156,8 @@ def test_use_sim_time_logs_the_last_clock(tmp_path: Path) -> None:
                 msg.clock.sec, msg.clock.nanosec = 100 + tick // 100, (tick % 100) * 10_000_000
                 clock.publish(msg)
 
-            p.until(lambda: (publish_clock(), p.subscribers('/wind/speed'))[1] > 0, what='the recorder')
+            p.until(lambda: (publish_clock(), speed.get_subscription_count())[1] > 0,
+                    what='the recorder matched by the /wind/speed publisher')
             for _ in range(3):
                 publish_clock()
             time.sleep(0.2)  # let the recorder take the clock before the data (best effort)
@@ -185,8 +187,8 @@ def test_signal_closes_the_bag_complete(tmp_path: Path, sig: int) -> None:
     recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.2', '/wind/speed'])
     try:
         with probe() as p:
-            speed = p.node.create_publisher(Float64, '/wind/speed', 10)
-            p.until(lambda: p.subscribers('/wind/speed') > 0, what='the recorder')
+            speed = p.node.create_publisher(Float64, '/wind/speed', 100)  # depth: none overwritten unsent
+            p.until(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
             for i in range(30):
                 speed.publish(Float64(data=float(i)))
                 p.spin(0.005)
@@ -209,7 +211,7 @@ def test_sigkill_loses_at_most_the_last_flush_interval(tmp_path: Path, storage: 
     try:
         with probe() as p:
             speed = p.node.create_publisher(Float64, '/wind/speed', 100)
-            p.until(lambda: p.subscribers('/wind/speed') > 0, what='the recorder')
+            p.until(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
             end = time.monotonic() + 2.5
             while time.monotonic() < end:
                 speed.publish(Float64(data=float(sent)))

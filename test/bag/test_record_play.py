@@ -14,7 +14,7 @@ from std_msgs.msg import Float64
 
 from crane_wind_sim.bag import read_raw
 
-from .ros_support import Command, probe
+from .ros_support import Command, matched, probe
 from .test_record import snapshot_count
 
 if TYPE_CHECKING:
@@ -51,8 +51,8 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
                 '/joint_commands': p.node.create_publisher(JointState, '/joint_commands', QOS['/joint_commands']),
                 '/load/pose': p.node.create_publisher(PoseStamped, '/load/pose', QOS['/load/pose']),
             }
-            p.until(lambda: all(p.subscribers(t) for t in TOPICS), what='the first recorder')
-            time.sleep(0.3)  # best effort: let the matches settle
+            p.until(lambda: all(pub.get_subscription_count() for pub in pubs.values()),  # the writers' view
+                    what='the first recorder matched by every publisher')
             for i in range(COUNT):
                 pubs['/wind/speed'].publish(Float64(data=0.5 * i))
                 pubs['/joint_commands'].publish(JointState(name=['slew'], velocity=[0.01 * i]))
@@ -72,9 +72,8 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
     player = Command(['play', str(first), '--start-paused'])
     try:
         with probe() as p:
-            p.until(lambda: all(p.publishers(t) and p.subscribers(t) for t in TOPICS),
-                    what='the player and the second recorder')
-            time.sleep(0.3)
+            p.until(lambda: all(matched(player.stderr(), t) for t in TOPICS),
+                    what="the second recorder matched by the player's publishers")
             p.trigger('/crane_wind_sim_player/resume')
             code, _, err = player.wait()
             assert code == 0, err

@@ -32,7 +32,7 @@ FILES = {
     'string_for_double': ('    load:\n      mass: heavy\n', "parameter 'load.mass' must be a double, got string 'heavy'"),
     'int_for_bool': ('    lockstep: 1\n', "parameter 'lockstep' must be a bool, got integer 1"),
     'scalar_for_array': ('    load:\n      size: 2.0\n', "parameter 'load.size' must be a double_array, got double 2.0"),
-    'unknown_nested_key': ('    rope:\n      lenght: 3.0\n', "unknown parameter 'rope.lenght'"),
+    'unknown_nested_key': ('    rope:\n      lenght: 3.0\n', "unknown parameter 'rope.lenght' (did you mean 'rope.length'?)"),
 }
 
 
