@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -52,19 +53,23 @@ def ros_domain_id(monkeypatch: pytest.MonkeyPatch) -> int:
     return domain_id
 
 
-# Every process the suite starts inherits this mark in its environment, so that one still alive
-# after its test is found, re-parented to init or not, and named.
+# Every process the suite starts inherits these marks in its environment, so that one still alive
+# after its test is found, re-parented to init or not, and named: the session's (this process's,
+# one per xdist worker), checked after each test and at the session's end, and the run's (the
+# same in every worker), checked by the process pytest was started as once the workers are gone.
 SESSION_MARK = 'CRANE_SIM_TEST_SESSION'
+RUN_MARK = 'CRANE_SIM_TEST_RUN'
 os.environ[SESSION_MARK] = uuid.uuid4().hex
+os.environ.setdefault(RUN_MARK, os.environ[SESSION_MARK])
 LEFT_GRACE_S = 5.0
 """How long a process the test stopped may take to be gone (its exit reaped) after the test."""
 SESSION_HELPERS = ('multiprocessing.resource_tracker', 'multiprocessing.forkserver')
 """Processes that serve the test process itself for the session and end with it (Python's own)."""
 
 
-def suite_processes() -> dict[int, str]:
-    """Return the live processes (pid: command line) that carry this session's mark, but this one."""
-    mark = f'{SESSION_MARK}={os.environ[SESSION_MARK]}'.encode() + b'\0'
+def suite_processes(key: str = SESSION_MARK) -> dict[int, str]:
+    """Return the live processes (pid: command line) that carry this session's (or run's) mark, but this one."""
+    mark = f'{key}={os.environ[key]}'.encode() + b'\0'
     found = {}
     for entry in os.scandir('/proc'):
         if not entry.name.isdigit() or int(entry.name) == os.getpid():
@@ -109,10 +114,12 @@ def nothing_left_running(request: pytest.FixtureRequest) -> Iterator[None]:
         time.sleep(0.05)
 
 
+@pytest.hookimpl(trylast=True)  # after xdist has stopped its workers
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     """Fail the run if a process the suite started outlives its session fixtures; name and kill it."""
+    key = SESSION_MARK if os.environ.get('PYTEST_XDIST_WORKER') else RUN_MARK
     deadline = time.monotonic() + LEFT_GRACE_S
-    while left := suite_processes():
+    while left := suite_processes(key):
         if time.monotonic() > deadline:
             _kill(left)
             for pid, cmd in sorted(left.items()):
@@ -136,8 +143,13 @@ PACKAGE = 'crane_wind_sim'
 
 
 @pytest.fixture(scope='session')
-def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Build the package with colcon once per session; return its install base."""
+def colcon_install(tmp_path_factory: pytest.TempPathFactory, compiled_core: None) -> Path:
+    """Build the package with colcon once per session; return its install base.
+
+    The install holds copies of the modules with their modification times (setuptools keeps
+    them), so numba's disk cache of the source tree, keyed on a module's time and size, holds for
+    them too: it is copied in, and an installed node comes up without compiling the core again.
+    """
     base = tmp_path_factory.mktemp('colcon')
     colcon = Path(sys.executable).parent / 'colcon'
     result = subprocess.run(
@@ -146,7 +158,14 @@ def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
         cwd=base, capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=300, check=False,
     )
     assert result.returncode == 0, f'colcon build failed:\n{result.stdout}\n{result.stderr}'
-    return base / 'install' / PACKAGE
+    install = base / 'install' / PACKAGE
+    (site,) = install.glob('lib/python3*/site-packages')
+    for cached in (ROOT / PACKAGE).rglob('__pycache__/*.nb[ic]'):
+        target = site / cached.relative_to(ROOT)
+        if target.parent.parent.is_dir():
+            target.parent.mkdir(exist_ok=True)
+            shutil.copy2(cached, target)
+    return install
 
 
 def installed_env(install: Path) -> dict[str, str]:

@@ -229,40 +229,52 @@ def test_view_bad_options_exit_2_with_one_line(args: list[str], match: str) -> N
     assert match in lines[0]
 
 
-def _interrupted(demo: subprocess.Popen) -> tuple[str, str]:
-    """Stop the demo as Ctrl-C does (it stops its parts), killed after 30 s; return its stdout, stderr."""
+def _interrupted(demo: subprocess.Popen) -> None:
+    """Stop the demo as Ctrl-C does (it stops its parts), killed after 30 s."""
     demo.send_signal(signal.SIGINT)
     try:
-        return demo.communicate(timeout=30)
+        demo.wait(timeout=30)
     except subprocess.TimeoutExpired:
         demo.kill()
-        return demo.communicate()
+        demo.wait()
 
 
 @pytest.mark.slow
 def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, str]) -> None:
-    """demo --view PORT: the viewer joins the demo's domain and serves its node while the cycle runs."""
+    """demo --view PORT: the viewer joins the demo's domain and serves its node while the cycle runs.
+
+    Ctrl-C once the client has its messages and the demo has said where to connect: the rest of
+    the demo (the whole run, its validation) is test_demo's.
+    """
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
         port = s.getsockname()[1]
     env = {**os.environ, **tf2_msgs_env}
-    demo = subprocess.Popen(
-        [sys.executable, '-m', 'crane_wind_sim', 'demo', '--rate', '2', '--view', str(port), '--out', str(tmp_path)],
-        cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )
+    log = tmp_path / 'demo.err'
+    line = f'Foxglove: Open connection, ws://localhost:{port}'
+    with log.open('w') as err:
+        demo = subprocess.Popen(
+            [sys.executable, '-m', 'crane_wind_sim', 'demo', '--rate', '2', '--view', str(port), '--out', str(tmp_path)],
+            cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
+        )
     try:
         watched = {t: WATCHED[t] for t in ('/load/pose', '/joint_states', '/tf')}
         try:
             _, channels, got = asyncio.run(_watch(port, want=20, timeout=120.0, watched=watched))
         except Exception as exc:  # noqa: BLE001 - whatever the client saw, the demo's stderr says why
-            _, err = _interrupted(demo)
-            pytest.fail(f'the Foxglove client: {exc!r}; the demo exited {demo.returncode}:\n{err[-4000:]}')
-        out, err = demo.communicate(timeout=600)
+            _interrupted(demo)
+            pytest.fail(f'the Foxglove client: {exc!r}; the demo exited {demo.returncode}:\n{log.read_text()[-4000:]}')
+        deadline = time.monotonic() + 120.0
+        while line not in log.read_text() and demo.poll() is None:
+            assert time.monotonic() < deadline, f'the demo did not say {line!r}:\n{log.read_text()[-4000:]}'
+            time.sleep(0.05)
+        _interrupted(demo)
     finally:
         if demo.poll() is None:
             _interrupted(demo)
-    assert demo.returncode in (0, 1), err[-4000:]  # 1: the validation's verdict on a busy machine
-    assert f'Foxglove: Open connection, ws://localhost:{port}' in err
+    err = log.read_text()
+    assert line in err, err[-4000:]
+    assert demo.returncode == 130, err[-4000:]  # interrupted, its parts stopped
     assert (tmp_path / 'live-crane-cycle_logs' / 'view.log').is_file()
     store = _typestore_from_schemas(channels)
     slews = [store.deserialize_cdr(data, WATCHED['/joint_states']).position[0] for _, data in got['/joint_states']]

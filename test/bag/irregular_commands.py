@@ -3,16 +3,19 @@
 ``python -m test.bag.irregular_commands --seed N --count K [--wind-speed]`` publishes K
 joint_commands (a slew or luff velocity, or a winch position target) with random gaps of 5 to
 150 ms; with --wind-speed it also sends random wind/speed readings (a second anemometer source
-beside the played one). It waits for a subscriber first and exits when done.
+beside the played one). It waits until the node and the recorder are matched (exit 1 after
+30 s) and exits once they acknowledged every message.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 
 import numpy as np
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
@@ -32,7 +35,9 @@ def main() -> None:
     commands = node.create_publisher(JointState, 'joint_commands', QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     speed = node.create_publisher(Float64, 'wind/speed', QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
     deadline = time.monotonic() + 30.0
-    while commands.get_subscription_count() < 2 and time.monotonic() < deadline:  # the node and the recorder
+    while commands.get_subscription_count() < 2 or (args.wind_speed and speed.get_subscription_count() < 2):
+        if time.monotonic() > deadline:  # the node and the recorder, as the publishers see them
+            sys.exit('irregular_commands: the node and the recorder not matched within 30 s')
         time.sleep(0.05)
     for _ in range(args.count):
         msg = JointState()
@@ -47,7 +52,8 @@ def main() -> None:
         if args.wind_speed and rng.random() < 0.5:
             speed.publish(Float64(data=float(rng.uniform(0.0, 15.0))))
         time.sleep(float(rng.uniform(0.005, 0.15)))
-    time.sleep(0.5)  # let reliable delivery finish
+    for publisher in (commands, speed):  # reliable delivery finished before the publishers go
+        publisher.wait_for_all_acked(Duration(seconds=10))
     node.destroy_node()
     rclpy.shutdown()
 

@@ -8,16 +8,16 @@ import pytest
 
 from .soak import check, run_soak
 
-SHORT_S = 20.0
-"""Sim seconds of the run in every test session (about a minute of wall time on two shared cores)."""
+SHORT_S = 10.0
+"""Sim seconds of the run in every test session (about half a minute of wall time on two shared cores)."""
 
 
 def test_soak_short(tmp_path: Path, ros_domain_id: int) -> None:
-    """20 s at 1 kHz in lockstep, gusts and the working cycle, recorded: every tick, bounded memory."""
-    report = run_soak(SHORT_S, tmp_path, domain_id=ros_domain_id)
+    """10 s at 1 kHz in lockstep, gusts and the working cycle, recorded: every tick, bounded memory."""
+    report = run_soak(SHORT_S, tmp_path, domain_id=ros_domain_id, sample_s=2.5)
     print(report.summary())
     check(report)
-    assert report.ticks == 20_000
+    assert report.ticks == round(SHORT_S * 1000)
 
 
 @pytest.mark.soak
