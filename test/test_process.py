@@ -91,7 +91,8 @@ def test_a_command_dies_with_its_parent_and_closes_its_bag(
     """crane-wind-sim record started by a plain Popen: its parent's death stops it as SIGTERM does."""
     bag = tmp_path / 'rec'
     proc, child = parent(
-        'import subprocess, sys, time\n'
+        'import signal, subprocess, sys, time\n'
+        'signal.signal(signal.SIGHUP, signal.SIG_DFL)\n'  # not under nohup, whatever ran the suite
         f"rec = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim', 'record', '-o', {str(bag)!r},"
         " '--flush-interval', '0.2', '/wind/speed'], stdin=subprocess.DEVNULL)\n"
         'print(rec.pid, flush=True)\n'
