@@ -122,11 +122,15 @@ def test_under_nohup_sighup_is_no_stop_signal() -> None:
 
 def test_stops_as_interrupt_turns_sigterm_and_sighup_into_keyboard_interrupt() -> None:
     """Inside the block SIGTERM and SIGHUP raise KeyboardInterrupt; after it the old handlers are back."""
-    before = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
-    for sig in (signal.SIGTERM, signal.SIGHUP):
-        with pytest.raises(KeyboardInterrupt), process.stops_as_interrupt():
-            signal.raise_signal(sig)
-    assert {s: signal.getsignal(s) for s in before} == before
+    inherited = signal.signal(signal.SIGHUP, signal.SIG_DFL)  # not under nohup, whatever ran the suite
+    try:
+        before = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            with pytest.raises(KeyboardInterrupt), process.stops_as_interrupt():
+                signal.raise_signal(sig)
+        assert {s: signal.getsignal(s) for s in before} == before
+    finally:
+        signal.signal(signal.SIGHUP, inherited)
 
 
 def test_stop_all_stops_a_graph_in_the_time_of_its_slowest() -> None:
