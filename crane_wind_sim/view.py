@@ -10,8 +10,10 @@ time. The Foxglove app (or app.foxglove.dev) decodes them as it decodes a ROS 2 
 foxglove/crane_wind_sim.json shows the crane.
 
 Topics by default: the simulator node's inputs and outputs, /clock, /diagnostics, its markers,
-/tf and /tf_static. A type that rclpy cannot import here (tf2_msgs/msg/TFMessage without a ROS
-install) or that is not a ROS 2 Jazzy type is reported once and skipped.
+/tf and /tf_static. The last message of a latched topic (/tf_static) is served again every
+LATCHED_REPEAT_S, so that a client that connects later gets it too. A type that rclpy cannot
+import here (tf2_msgs/msg/TFMessage without a ROS install) or that is not a ROS 2 Jazzy type is
+reported once and skipped.
 
 The SDK speaks the subprotocol foxglove.sdk.v1 (the Foxglove WebSocket protocol: serverInfo,
 advertise, subscribe, binary message data).
@@ -28,6 +30,7 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
@@ -46,6 +49,8 @@ HOST = '127.0.0.1'
 """Loopback only: the server is not reachable from other machines."""
 DISCOVERY_PERIOD_S = 0.1
 """How often the graph is polled for new publishers, s."""
+LATCHED_REPEAT_S = 1.0
+"""How often the last message of a latched topic (/tf_static) is served again, for later clients, s."""
 NODE_NAME = 'crane_wind_sim_view'
 SCHEMA_ENCODING = 'ros2msg'
 MESSAGE_ENCODING = 'cdr'
@@ -104,6 +109,8 @@ class Viewer(Node):
         self._log = log
         self._served: dict[str, Any] = {}
         self._skipped: set[str] = set()
+        self._latched: dict[str, tuple[Any, bytes]] = {}
+        """The last message of each latched (transient local) topic, with its channel."""
         self.counts: dict[str, int] = {}
         self.create_timer(DISCOVERY_PERIOD_S, self._discover)
         self._discover()
@@ -135,15 +142,30 @@ class Viewer(Node):
             return
         channel = self._channel(topic, msgtype)
         self.counts[topic] = 0
+        latched = any(x.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for x in infos)
 
         def on_message(data: bytes, info: dict[str, Any] | None) -> None:
             channel.log(data, log_time=(info or {}).get('received_timestamp') or time.time_ns())
             self.counts[topic] += 1
+            if latched:
+                self._latched[topic] = (channel, data)
 
         self._served[topic] = self.create_subscription(
             cls, topic, on_message, subscription_qos([x.qos_profile for x in infos]), raw=True,  # type: ignore[arg-type]
         )
         self._log(f'serving {topic} [{msgtype}]')
+
+
+    def repeat_latched(self) -> None:
+        """Serve the last message of each latched topic again, now.
+
+        A latched message (/tf_static) comes once, when the viewer subscribes; a Foxglove client
+        that subscribes later would never get it. Served again every LATCHED_REPEAT_S, it reaches
+        every client within that time.
+        """
+        now = time.time_ns()
+        for channel, data in self._latched.values():
+            channel.log(data, log_time=now)
 
 
 def _check(options: ViewOptions) -> tuple[str, ...]:
@@ -211,8 +233,12 @@ def view(
         log(f'serving {where} on ws://{HOST}:{server.port} (Foxglove: Open connection, '
             f'ws://localhost:{server.port}); Ctrl-C to stop')
         start = time.monotonic()
+        repeat = start + LATCHED_REPEAT_S
         while not stop.is_set():
             executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() >= repeat:
+                node.repeat_latched()
+                repeat += LATCHED_REPEAT_S
             if options.duration_s is not None and time.monotonic() - start >= options.duration_s:
                 break
         counts = dict(node.counts)

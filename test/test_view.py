@@ -254,7 +254,7 @@ def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, s
     line = f'Foxglove: Open connection, ws://localhost:{port}'
     with log.open('w') as err:
         demo = subprocess.Popen(
-            [sys.executable, '-m', 'crane_wind_sim', 'demo', '--rate', '2', '--view', str(port), '--out', str(tmp_path)],
+            [sys.executable, '-m', 'crane_wind_sim', 'demo', '--view', str(port), '--out', str(tmp_path)],
             cwd=ROOT, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
         )
     try:

@@ -101,7 +101,9 @@ def test_a_directory_in_use_is_refused(tmp_path: Path) -> None:
 
 def test_ctrl_c_on_the_command_line_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """SIGINT to `crane-wind-sim sweep` on two workers: exit 130, finished runs kept; the same command resumes."""
-    doc = small(runs=6, duration=20.0)  # 12 runs of ~0.1 s: most still to do when the first ends
+    # 24 runs of 100 s of sim time: seconds of work left when the first ends, more than a busy
+    # machine takes to deliver the signal (12 runs of 20 s could all end before it came).
+    doc = small(runs=12, duration=100.0)
     spec_path = write_spec(tmp_path / 'spec.yaml', doc)
     out = tmp_path / 'out'
     args = ['sweep', str(spec_path), '--out', str(out), '--workers', '2', '--no-plots']
@@ -121,11 +123,11 @@ def test_ctrl_c_on_the_command_line_then_resume(tmp_path: Path, capsys: pytest.C
     assert proc.returncode == 130, err
     assert 'run the same command again to resume' in err
     done = len(journal.read_text().splitlines())
-    assert 1 <= done < 12
+    assert 1 <= done < 24
     assert main(args) == 0
-    assert f'resuming: {done} of 12 runs already done' in capsys.readouterr().err
+    assert f'resuming: {done} of 24 runs already done' in capsys.readouterr().err
     reference = run_sweep(spec_of(doc, tmp_path), tmp_path / 'reference', workers=1, plots=False)
-    assert reference.executed == 12
+    assert reference.executed == 24
     assert _table(out) == _table(tmp_path / 'reference')
 
 
@@ -148,7 +150,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not Path('/proc/self/task').exists(), reason='needs Linux /proc')
 def test_sigkill_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """SIGKILL to `crane-wind-sim sweep`: its workers die with it, the lock is free, the same command resumes."""
-    doc = small(runs=6, duration=20.0)  # 12 runs of ~0.1 s: most still to do when the first ends
+    # 24 runs of 100 s of sim time: seconds of work left when the first ends (as above).
+    doc = small(runs=12, duration=100.0)
     spec_path = write_spec(tmp_path / 'spec.yaml', doc)
     out = tmp_path / 'out'
     args = ['sweep', str(spec_path), '--out', str(out), '--workers', '2', '--no-plots']
@@ -173,10 +176,10 @@ def test_sigkill_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str])
         time.sleep(0.05)
     assert [w for w in workers if _alive(w)] == []
     done = len(journal.read_text().splitlines())
-    assert 1 <= done < 12
+    assert 1 <= done < 24
     assert main(args) == 0  # not "another sweep is running in this directory"
-    assert f'resuming: {done} of 12 runs already done' in capsys.readouterr().err
-    assert len(journal.read_text().splitlines()) == 12
+    assert f'resuming: {done} of 24 runs already done' in capsys.readouterr().err
+    assert len(journal.read_text().splitlines()) == 24
 
 
 # Dask last: a LocalCluster leaves threads in this process, after which local pools use forkserver.
