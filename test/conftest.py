@@ -58,6 +58,10 @@ def ros_domain_id(monkeypatch: pytest.MonkeyPatch) -> int:
 # one per xdist worker), checked after each test and at the session's end, and the run's (the
 # same in every worker), checked by the process pytest was started as once the workers are gone.
 SESSION_MARK = 'CRANE_SIM_TEST_SESSION'
+# The tests stop what they start with SIGINT, as Ctrl-C does. A suite run in the background of a
+# script inherits SIGINT ignored, and its children would too: the suite takes it back.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 RUN_MARK = 'CRANE_SIM_TEST_RUN'
 os.environ[SESSION_MARK] = uuid.uuid4().hex
 os.environ.setdefault(RUN_MARK, os.environ[SESSION_MARK])

@@ -149,3 +149,23 @@ def test_stop_all_stops_a_graph_in_the_time_of_its_slowest() -> None:
             p.kill()
     assert codes == [-signal.SIGKILL] * 3
     assert took < 4.0, f'{took:.2f} s for three processes with a 2 s timeout (one after the other: 6 s)'
+
+
+def test_a_launched_child_takes_sigint_though_its_launcher_ignores_it(tmp_path: Path) -> None:
+    """A launcher in the background of a script ignores SIGINT; its Launched children still stop on it."""
+    script = (
+        'import signal, sys\n'
+        'signal.signal(signal.SIGINT, signal.SIG_IGN)\n'  # as a background job of a script starts
+        'from crane_wind_sim.ros.launch import Launched\n'
+        "child = Launched([sys.executable, '-c', 'import time; print(\"ready\", flush=True); time.sleep(600)'],"
+        " name='sleeper')\n"
+        'import time\n'
+        "deadline = time.monotonic() + 60\n"
+        "while 'ready' not in child.output() and time.monotonic() < deadline:\n"
+        '    time.sleep(0.02)\n'
+        'print(child.stop(timeout=10.0))\n'
+    )
+    result = subprocess.run([sys.executable, '-c', script], cwd=ROOT, capture_output=True, text=True,
+                            stdin=subprocess.DEVNULL, timeout=120, check=False)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.split() == [str(-signal.SIGINT)], result.stdout  # stopped by it, not SIGKILLed after 10 s

@@ -119,10 +119,16 @@ def wait_for(condition: Callable[[], bool], spin: Callable[[], None], *, timeout
 
 
 def _child_setup(launcher: int, preexec: Callable[[], None] | None) -> Callable[[], None]:
-    """Return what a child runs before it starts: die with its launcher, then preexec."""
+    """Return what a child runs before it starts: die with its launcher, take SIGINT, then preexec.
+
+    SIGINT is how a launcher stops its children (:meth:`Launched.stop`, :func:`stop_all`): a
+    launcher started in the background of a script inherits SIGINT ignored, and would hand that
+    on (an ignored signal stays ignored across exec), so the child gets it back at its default.
+    """
 
     def setup() -> None:
         die_with_parent(signal.SIGTERM, parent=launcher)
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
         if preexec is not None:
             preexec()
 
