@@ -114,6 +114,7 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
     node = node_process({'diagnostics_rate_hz': 1.0})
     rec_a = recorder_process(bag_a, flush=FLUSH_S)
     rec_b = recorder_process(bag_b, flush=FLUSH_S)
+    signalled_a = False
     seen: list[tuple[int, bytes]] = []  # (DDS receive time, ns since the epoch; CDR) of every pose the bystander got
     try:
         with probing(ros_domain_id) as h:
@@ -131,6 +132,7 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
                     what='three seconds of poses at the bystander and flushed by A')
             killed_a = time.time_ns()  # the clock of the DDS receive times
             rec_a.popen.send_signal(sig)
+            signalled_a = True
             h.until(lambda n=len(seen) + 100: len(seen) >= n, what='a second of poses after recorder A')
             killed_node_ns = time.time_ns()  # the clock of the DDS receive times
             node.popen.send_signal(sig)
@@ -147,7 +149,8 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
 
             h.until(settled, what="recorder B's last flush after the node's end")
     finally:
-        code_a, err_a = rec_a.stop(signal.SIGINT)
+        # After its SIGTERM A finishes its bag by itself, however long a busy machine makes that.
+        code_a, err_a = rec_a.wait() if signalled_a else rec_a.stop(signal.SIGINT)
         code_b, err_b = rec_b.stop(signal.SIGINT)
         if node.popen.poll() is None:
             node.stop(signal.SIGKILL)
