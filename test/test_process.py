@@ -17,26 +17,11 @@ from crane_wind_sim.bag import read_custom_data
 from crane_wind_sim.bag.keys import STATE_KEY
 from crane_wind_sim.ros.launch import Launched, stop_all
 
+from .processes import alive, wait_until
+
 ROOT = Path(__file__).resolve().parents[1]
 GONE_S = 5.0
 """How soon a child must be gone after its parent was killed, s."""
-
-
-def alive(pid: int) -> bool:
-    """Tell whether pid runs (exists and is no zombie)."""
-    try:
-        return Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
-    except (OSError, IndexError):
-        return False
-
-
-def wait_until(condition: Callable[[], bool], *, timeout: float, what: str) -> None:
-    """Wait until condition() holds; fail naming what after timeout s."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        if time.monotonic() > deadline:
-            pytest.fail(f'not within {timeout:g} s: {what}')
-        time.sleep(0.02)
 
 
 def read_line(stream: object, *, timeout: float, what: str) -> str:
