@@ -13,11 +13,13 @@ Metadata:
     ``offered_qos_profiles`` are its publishers' QoS as discovery reports them when the topic is
     subscribed, one profile per publisher (history ``unknown`` and depth 0: DDS does not announce
     them, and ``ros2 bag record`` stores the same). The recorder subscribes reliable only if
-    every publisher is reliable, transient-local only if every one is, keep-last
-    :data:`SUBSCRIPTION_DEPTH` (transient local: the history the node keeps of its applied
-    inputs, interface.APPLIED_DEPTH). The simulator node's parameters are fetched from its parameter
-    services once it appears and stored as a parameter file in custom_data
-    (:data:`~crane_wind_sim.bag.keys.PARAMS_KEY`), so ``validate`` can re-simulate the bag.
+    every publisher is reliable, transient-local only if every one is. A reliable subscription
+    keeps all history: what DDS has received waits there, however long the recorder's writing
+    stalls (a slow disk, a starved process), and a keep-last history would drop the oldest
+    instead. A best-effort one keeps the last :data:`SUBSCRIPTION_DEPTH`. The simulator node's
+    parameters are fetched from its parameter services once it appears and stored as a parameter
+    file in custom_data (:data:`~crane_wind_sim.bag.keys.PARAMS_KEY`), so ``validate`` can
+    re-simulate the bag.
 
 Log time:
     The receive time: the DDS reception timestamp on this machine's system clock (ns since the
@@ -54,7 +56,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
@@ -63,7 +65,7 @@ from rosgraph_msgs.msg import Clock
 from .. import config
 from ..core.checks import NumberError, number
 from ..errors import one_line
-from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
+from ..interface import APPLIED, INPUTS, OUTPUTS, resolve
 from ..package import __version__
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -82,8 +84,8 @@ FLUSH_BYTES = 1 << 20
 """A flush also happens when this many bytes came in since the last one."""
 DISCOVERY_PERIOD_S = 0.1
 """How often the graph is polled for new publishers, s."""
-SUBSCRIPTION_DEPTH = 100
-"""Keep-last depth of the recorder's subscriptions."""
+SUBSCRIPTION_DEPTH = 1000
+"""Keep-last depth of the recorder's best-effort subscriptions (10 s at 100 Hz)."""
 EXTRA_TOPICS = ('/clock', '/diagnostics')
 """Recorded by default besides the node's inputs, outputs and applied inputs, if published."""
 NOT_WITH_ALL = ('/rosout', '/parameter_events')
@@ -166,7 +168,8 @@ def subscription_qos(profiles: list[QoSProfile]) -> QoSProfile:
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
     )
     return QoSProfile(
-        depth=max(SUBSCRIPTION_DEPTH, APPLIED_DEPTH) if latched else SUBSCRIPTION_DEPTH,
+        history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST,
+        depth=SUBSCRIPTION_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import signal
+import threading
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -21,6 +22,7 @@ from std_msgs.msg import Float64
 from crane_wind_sim.bag import STATE_KEY, BagError, jazzy_typestore, read_custom_data, read_messages
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, RECOVERED_KEY, SOURCE_KEY
 from crane_wind_sim.bag.record import RecordOptions, default_topics, record
+from crane_wind_sim.bag.writer import BagWriter
 from crane_wind_sim.cli import main
 
 from .ros_support import Command, in_thread, probe
@@ -260,3 +262,37 @@ def test_existing_output_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
     err = capsys.readouterr().err
     assert err.strip() == f'crane-wind-sim: error: {tmp_path / "rec"}: exists already (--overwrite replaces a bag)'
     assert (tmp_path / 'rec' / 'keep.txt').exists()
+
+
+def test_a_stalled_recorder_loses_no_reliable_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A recorder whose writing stalls (a slow disk, a starved process) still gets every reliable message.
+
+    The first write blocks for 3 s while 600 poses arrive, far more than a keep-last reader history
+    would hold; the DDS reader keeps them all until the recorder takes them.
+    """
+    bag = tmp_path / 'rec'
+    stalled = threading.Event()
+    write_raw = BagWriter.write_raw
+
+    def slow_write(self: BagWriter, topic: str, time_ns: int, data: bytes) -> None:
+        if not stalled.is_set():
+            stalled.set()
+            time.sleep(3.0)
+        write_raw(self, topic, time_ns, data)
+
+    monkeypatch.setattr(BagWriter, 'write_raw', slow_write)
+    n = 600
+    with probe() as p:
+        pose = p.node.create_publisher(PoseStamped, '/load/pose', 10)  # the node's output QoS
+        options = RecordOptions(out=bag, topics=('/load/pose',), flush_interval_s=0.2)
+        with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)):
+            p.until(lambda: pose.get_subscription_count() > 0, what='the recorder matched by the publisher')
+            for i in range(n):
+                msg = PoseStamped()
+                msg.pose.position.x = float(i)
+                pose.publish(msg)
+                p.spin(0.005)  # 200 Hz: the node's pace or faster, within what depth 10 delivers
+            assert stalled.is_set()
+            p.until(lambda: snapshot_count(bag) >= n, timeout=30.0, what=f'a flush of {n} poses')
+    got = [m.msg.pose.position.x for m in read_messages(bag)]
+    assert got == [float(i) for i in range(n)]
