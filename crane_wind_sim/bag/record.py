@@ -13,11 +13,13 @@ Metadata:
     ``offered_qos_profiles`` are its publishers' QoS as discovery reports them when the topic is
     subscribed, one profile per publisher (history ``unknown`` and depth 0: DDS does not announce
     them, and ``ros2 bag record`` stores the same). The recorder subscribes reliable only if
-    every publisher is reliable, transient-local only if every one is. A reliable subscription
-    keeps all history: what DDS has received waits there, however long the recorder's writing
-    stalls (a slow disk, a starved process), and a keep-last history would drop the oldest
-    instead. A best-effort one keeps the last :data:`SUBSCRIPTION_DEPTH`. The simulator node's
-    parameters are fetched from its parameter services once it appears and stored as a parameter
+    every publisher is reliable, transient-local only if every one is, keep-last
+    :data:`SUBSCRIPTION_DEPTH`: what DDS has received waits there while the recorder's writing
+    stalls (a slow disk, a starved process), up to 10 s of a 100 Hz topic. A recorder flooded
+    beyond its pace for longer drops the oldest, as ``ros2 bag record`` does (its history is
+    shallower), and stays near the present rather than falling ever further behind (transient
+    local: at least the history the node keeps of its applied inputs, interface.APPLIED_DEPTH).
+    The simulator node's parameters are fetched from its parameter services once it appears and stored as a parameter
     file in custom_data (:data:`~crane_wind_sim.bag.keys.PARAMS_KEY`), so ``validate`` can
     re-simulate the bag.
 
@@ -31,12 +33,13 @@ Log time:
 Flushing and what a kill loses:
     The bag is written straight to its final path, as ``ros2 bag record`` does. Every
     ``flush_interval_s`` (and whenever :data:`FLUSH_BYTES` have come in since the last flush) the
-    storage hands its messages to the operating system and metadata.yaml is rewritten as a
-    snapshot marked ``recording``. Ctrl-C (SIGINT) or SIGTERM stops it and closes the bag
-    complete. SIGKILL loses at most the messages received since the last flush, that is, at most
-    one flush interval of messages (and the ones still queued in DDS); the bag is then refused by
-    every reader with a message naming ``crane-wind-sim record --recover BAG``, which rewrites
-    it complete with everything flushed (:mod:`crane_wind_sim.bag.recover`). Flushes do not
+    storage hands its messages to the operating system and metadata.yaml is rewritten as a snapshot
+    marked ``recording``. Ctrl-C (SIGINT) or SIGTERM stops it: it writes what DDS has already
+    received for it (a recorder behind a flood has a backlog; at most :data:`STOP_WRITE_S`) and
+    closes the bag complete. SIGKILL loses at most the messages received since the last flush, that
+    is, at most one flush interval of messages (and the ones still queued in DDS); the bag is then
+    refused by every reader with a message naming ``crane-wind-sim record --recover BAG``, which
+    rewrites it complete with everything flushed (:mod:`crane_wind_sim.bag.recover`). Flushes do not
     fsync: a power cut may lose what the OS had not yet written back.
 """
 
@@ -53,10 +56,11 @@ import yaml
 from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters, GetParameterTypes, ListParameters
 from rclpy.context import Context
+from rclpy.exceptions import InvalidHandle
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import parameter_value_to_python
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
@@ -65,7 +69,7 @@ from rosgraph_msgs.msg import Clock
 from .. import config
 from ..core.checks import NumberError, number
 from ..errors import one_line
-from ..interface import APPLIED, INPUTS, OUTPUTS, resolve
+from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
 from ..package import __version__
 from .errors import BagError
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -85,7 +89,17 @@ FLUSH_BYTES = 1 << 20
 DISCOVERY_PERIOD_S = 0.1
 """How often the graph is polled for new publishers, s."""
 SUBSCRIPTION_DEPTH = 1000
-"""Keep-last depth of the recorder's best-effort subscriptions (10 s at 100 Hz)."""
+"""Keep-last depth of the recorder's subscriptions (10 s of a 100 Hz topic)."""
+TAKE_BATCH = SUBSCRIPTION_DEPTH
+"""Most messages of one topic written per executor wake-up: all its reader history holds."""
+BATCH_WAIT_S = 0.01
+"""Pause after writing, s: messages gather in the DDS history and are taken in batches (the
+recorder's CPU falls to a third at 1000 messages a second; log times are DDS receive times, so
+they do not move)."""
+STOP_WRITE_S = 5.0
+"""Most time a stopping recorder spends writing what DDS has already received for it, s."""
+IDLE_SPINS = 20
+"""Executor turns in a row without a message that tell a stopping recorder it has all."""
 EXTRA_TOPICS = ('/clock', '/diagnostics')
 """Recorded by default besides the node's inputs, outputs and applied inputs, if published."""
 NOT_WITH_ALL = ('/rosout', '/parameter_events')
@@ -168,8 +182,7 @@ def subscription_qos(profiles: list[QoSProfile]) -> QoSProfile:
         p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in profiles
     )
     return QoSProfile(
-        history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST,
-        depth=SUBSCRIPTION_DEPTH,
+        depth=max(SUBSCRIPTION_DEPTH, APPLIED_DEPTH) if latched else SUBSCRIPTION_DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
     )
@@ -220,6 +233,9 @@ class Recorder(Node):
         self._warned: set[str] = set()
         self._last_ns: dict[str, int] = {}
         self.counts: dict[str, int] = {}
+        self.written = 0
+        self.stopped_ns: int | None = None
+        """When the recorder was stopped (system clock, ns): what DDS received later is not written."""
         self._pending_bytes = 0
         self.clock_ns: int | None = None
         self.parameters: dict[str, Any] | None = None
@@ -298,7 +314,7 @@ class Recorder(Node):
         self._reliable[topic] = qos.reliability == ReliabilityPolicy.RELIABLE
         self.counts[topic] = 0
         self._recorded[topic] = self.create_subscription(
-            cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),  # type: ignore[misc,arg-type]
+            cls, topic, lambda data, info, t=topic: self._on_ready(t, data, info),  # type: ignore[misc,arg-type]
             qos, raw=True,
         )
         kind = 'reliable' if self._reliable[topic] else 'best effort'
@@ -394,9 +410,31 @@ class Recorder(Node):
 
     # Messages ------------------------------------------------------------------------------
 
+    def _on_ready(self, topic: str, data: bytes, info: dict[str, Any] | None) -> None:
+        """Write the message the executor took, then the others waiting on its topic (TAKE_BATCH in all).
+
+        The executor takes one message per wait, and rebuilding its wait set costs several times
+        what writing a message does: taken in batches, the recorder keeps pace on a busy machine.
+        """
+        self._on_message(topic, data, info)
+        sub = self._recorded[topic]
+        for _ in range(TAKE_BATCH - 1):
+            if self.error is not None:
+                return
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+            except InvalidHandle:  # destroyed: the recorder is stopping
+                return
+            if taken is None:
+                return
+            self._on_message(topic, *taken)
+
     def _on_message(self, topic: str, data: bytes, info: dict[str, Any] | None) -> None:
         if self.error is not None:
             return
+        if self.stopped_ns is not None and (info or {}).get('received_timestamp', 0) > self.stopped_ns:
+            return  # came after the stop
         time_ns = self._log_time(topic, info)
         try:
             self._writer.write_raw(topic, time_ns, data)
@@ -405,6 +443,7 @@ class Recorder(Node):
             return
         self._last_ns[topic] = time_ns
         self.counts[topic] += 1
+        self.written += 1
         self._pending_bytes += len(data)
         if self._pending_bytes >= FLUSH_BYTES:
             self.flush()
@@ -418,6 +457,24 @@ class Recorder(Node):
             self._writer.flush()
         except BagError as err:
             self.error = str(err)
+
+
+def _write_what_came(executor: SingleThreadedExecutor, node: Recorder) -> None:
+    """Write the messages DDS holds for the stopping recorder (at most STOP_WRITE_S).
+
+    A recorder that was behind (a flood, a busy machine) would otherwise drop what it had
+    already received. What DDS received after the stop is taken and left out, so publishers
+    that go on do not keep it writing. Done when IDLE_SPINS executor turns in a row write nothing.
+    """
+    node.stopped_ns = time.time_ns()  # the clock of the DDS receive times
+    deadline = time.monotonic() + STOP_WRITE_S
+    idle = 0
+    while idle < IDLE_SPINS and time.monotonic() < deadline:
+        written = node.written
+        executor.spin_once(timeout_sec=0.0)
+        if node.error is not None:
+            raise BagError(node.error)
+        idle = 0 if node.written != written else idle + 1
 
 
 def _check_topics(topics: Iterable[str]) -> None:
@@ -504,9 +561,12 @@ def record(
         log(f'recording {where} to {options.out} ({options.storage}); Ctrl-C to stop')
         start = time.monotonic()
         while not stop.is_set():
+            written = node.written
             executor.spin_once(timeout_sec=0.05)
             if node.error is not None:
                 raise BagError(node.error)
+            if node.written != written:
+                time.sleep(BATCH_WAIT_S)  # let more come in: one wake-up writes them all
             elapsed = time.monotonic() - start
             if options.duration_s is not None and elapsed >= options.duration_s:
                 break
@@ -516,6 +576,7 @@ def record(
                     ' publisher of /clock (the node with publish_clock: true, or play --clock)'
                 )
                 raise BagError(msg)
+        _write_what_came(executor, node)
         counts = dict(node.counts)
         params = bool(node.parameters)
     except BaseException:

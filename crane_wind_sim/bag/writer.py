@@ -47,6 +47,8 @@ _PLUGINS: dict[str, StoragePlugin] = {
 #: or killed): its metadata.yaml is the snapshot of the last flush. A closed bag lacks the key.
 STATE_KEY = 'crane_wind_sim.bag.state'
 STATE_RECORDING = 'recording'
+SNAPSHOT_DUMPER: type[yaml.SafeDumper] = getattr(yaml, 'CSafeDumper', yaml.SafeDumper)
+"""YAML dumper of the flush snapshots: libyaml's where PyYAML has it (a tenth of the time)."""
 
 
 def is_being_written(path: str | os.PathLike[str]) -> bool:
@@ -531,7 +533,7 @@ class BagWriter:
         target = self.path / 'metadata.yaml'
         tmp = target.with_name('.metadata.yaml.tmp')
         try:
-            tmp.write_text(yaml.safe_dump(self._snapshot(writer), sort_keys=False), 'utf-8')
+            tmp.write_text(yaml.dump(self._snapshot(writer), Dumper=SNAPSHOT_DUMPER, sort_keys=False), 'utf-8')
             tmp.replace(target)
         except OSError as err:
             msg = f'{self.path}: cannot write metadata.yaml: {err}'

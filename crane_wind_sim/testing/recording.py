@@ -54,8 +54,9 @@ class Recording:
     def keep_pace(self) -> None:
         """Wait while the recorder is more than PACE_LAG messages behind the kit on a topic.
 
-        A lockstep run can outrun it by far; its reliable readers keep all it has not taken, so
-        the backlog would grow in memory. Its flush snapshots tell how far it is.
+        Its subscriptions keep the last bag.record.SUBSCRIPTION_DEPTH messages: a lockstep run
+        that outran it by more would lose messages from the bag. Its flush snapshots tell how far
+        it is.
         """
         if not self._marks:
             return

@@ -12,6 +12,7 @@ import pytest
 import yaml
 from geometry_msgs.msg import PoseStamped
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -264,11 +265,13 @@ def test_existing_output_is_refused(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert (tmp_path / 'rec' / 'keep.txt').exists()
 
 
-def test_a_stalled_recorder_loses_no_reliable_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """A recorder whose writing stalls (a slow disk, a starved process) still gets every reliable message.
+def test_a_stalled_recorder_stopped_behind_loses_no_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A recorder whose writing stalls (a slow disk, a starved process), stopped while it is behind,
+    still records every message DDS had received for it.
 
-    The first write blocks for 3 s while 600 poses arrive, far more than a keep-last reader history
-    would hold; the DDS reader keeps them all until the recorder takes them.
+    The first write blocks for 5 s while 600 poses and 600 wind speeds arrive: its reader history
+    holds them (a keep-last 100 history dropped the oldest), and the stop, which comes during the
+    stall once every message is acknowledged, writes all that waits on both topics before closing.
     """
     bag = tmp_path / 'rec'
     stalled = threading.Event()
@@ -277,22 +280,29 @@ def test_a_stalled_recorder_loses_no_reliable_message(tmp_path: Path, monkeypatc
     def slow_write(self: BagWriter, topic: str, time_ns: int, data: bytes) -> None:
         if not stalled.is_set():
             stalled.set()
-            time.sleep(3.0)
+            time.sleep(5.0)
         write_raw(self, topic, time_ns, data)
 
     monkeypatch.setattr(BagWriter, 'write_raw', slow_write)
     n = 600
     with probe() as p:
         pose = p.node.create_publisher(PoseStamped, '/load/pose', 10)  # the node's output QoS
-        options = RecordOptions(out=bag, topics=('/load/pose',), flush_interval_s=0.2)
-        with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)):
-            p.until(lambda: pose.get_subscription_count() > 0, what='the recorder matched by the publisher')
+        speed = p.node.create_publisher(Float64, '/wind/speed', 10)
+        options = RecordOptions(out=bag, topics=('/load/pose', '/wind/speed'), flush_interval_s=0.2)
+        with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)) as out:
+            p.until(lambda: pose.get_subscription_count() > 0 and speed.get_subscription_count() > 0,
+                    what='the recorder matched by the publishers')
             for i in range(n):
                 msg = PoseStamped()
                 msg.pose.position.x = float(i)
                 pose.publish(msg)
+                speed.publish(Float64(data=float(i)))
                 p.spin(0.005)  # 200 Hz: the node's pace or faster, within what depth 10 delivers
+            for publisher in (pose, speed):
+                assert publisher.wait_for_all_acked(Duration(seconds=20)), 'not acknowledged by the recorder'
             assert stalled.is_set()
-            p.until(lambda: snapshot_count(bag) >= n, timeout=30.0, what=f'a flush of {n} poses')
-    got = [m.msg.pose.position.x for m in read_messages(bag)]
-    assert got == [float(i) for i in range(n)]
+            assert snapshot_count(bag) < 2 * n  # it is behind when stopped
+    assert out['result'].counts == {'/load/pose': n, '/wind/speed': n}
+    got = list(read_messages(bag))
+    assert [m.msg.pose.position.x for m in got if m.topic == '/load/pose'] == [float(i) for i in range(n)]
+    assert [m.msg.data for m in got if m.topic == '/wind/speed'] == [float(i) for i in range(n)]

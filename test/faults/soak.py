@@ -61,9 +61,9 @@ FLUSH_S = 0.05
 LEAD_TICKS = 80
 """The most ticks the node may be ahead of the recorder's last snapshot.
 
-The recorder's reliable readers keep every message it has not taken yet, so what DDS holds for it
-grows with its lag. Above about 4000 messages a second (on two shared cores) it falls behind, so
-the soak waits for it: its memory figures are then the recorder's own, not a backlog's.
+The recorder keeps at most bag.record.SUBSCRIPTION_DEPTH messages a topic that it has not taken
+yet; any more and DDS drops the oldest, unreported. Above about 4000 messages a second (on two
+shared cores) it falls behind, so the soak waits for it.
 """
 MAX_CONSTRAINT_ERROR_M = 1e-6
 MAX_GROWTH_MB = 50.0
@@ -275,7 +275,7 @@ def run_soak(
                         sent[k] += 1
                     next_input += INPUT_PERIOD_NS
                 if (i + 1) * steps_per_call - recorded > LEAD_TICKS:
-                    # Flow control: the recorder's backlog stays under LEAD_TICKS messages a topic.
+                    # Flow control: the recorder's reader keeps SUBSCRIPTION_DEPTH messages a topic.
                     def caught_up(n: int = (i + 1) * steps_per_call - LEAD_TICKS) -> bool:
                         nonlocal recorded
                         recorded = min(snapshot_counts(bag).get(t, 0) for t in OUTPUT_TOPICS)
