@@ -276,6 +276,28 @@ class _Scene:
         self.time_text = self.fig.text(0.02, 0.93, '', fontsize=10, family='monospace', color=text)
         self.tension_text = self.fig.text(0.02, 0.02, '', fontsize=10, family='monospace', color=text)
         self.wind_text = self.fig.text(0.98, 0.02, '', fontsize=10, family='monospace', ha='right')
+        self.lines = [self.base, self.turret, self.jib, self.rope, self.shaft, *self.barbs]
+        self.texts = [self.time_text, self.tension_text, self.wind_text]
+
+    def blit(self, canvas: Any) -> None:
+        """Draw the frame onto canvas: the still part once, then only what moves.
+
+        The view and the limits never change, so the axes, panes, ticks and title are drawn once
+        and kept (a full draw of the 3-D axes costs ten times the moving artists). The moving ones
+        are drawn as a full draw orders them: mplot3d puts collections above the lines.
+        """
+        if getattr(self, '_still', None) is None:
+            for artist in (*self.lines, self.box, *self.texts):
+                artist.set_animated(True)
+            canvas.draw()  # the still part; it sets the axes' projection the moving artists use
+            self._still = canvas.copy_from_bbox(self.fig.bbox)
+        canvas.restore_region(self._still)
+        for line in self.lines:
+            self.ax.draw_artist(line)
+        self.box.do_3d_projection()
+        self.ax.draw_artist(self.box)
+        for text in self.texts:
+            self.fig.draw_artist(text)
 
     def _limits(self, arrays: Sequence[Any]) -> None:
         pts = [np.zeros((1, 3))]
@@ -344,10 +366,11 @@ class _GifFrames:
     later (a wind band, the slack rope) is drawn as it is. Memory stays that of one frame whatever the length.
     """
 
-    def __init__(self, fig: Any, path: Path, fps: float) -> None:
+    def __init__(self, scene: _Scene, path: Path, fps: float) -> None:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-        self.canvas = FigureCanvasAgg(fig)
+        self.scene = scene
+        self.canvas = FigureCanvasAgg(scene.fig)
         self.path = path
         self.duration_ms = round(1000.0 / fps)
         self.file: Any = None
@@ -357,7 +380,7 @@ class _GifFrames:
     def _rgb(self) -> Any:
         from PIL import Image
 
-        self.canvas.draw()
+        self.scene.blit(self.canvas)
         return Image.fromarray(np.asarray(self.canvas.buffer_rgba())[:, :, :3].copy(), 'RGB')
 
     def _make_palette(self, first: Any) -> Any:
@@ -458,7 +481,7 @@ def animate_bag(
     scene = _Scene(arrays, f'{bag.name}   (x{speed:g})')
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f'.{out.stem}.partial{out.suffix}')
-    sink = _GifFrames(scene.fig, tmp, fps) if kind == 'gif' else _Mp4Frames(scene.fig, tmp, fps)
+    sink = _GifFrames(scene, tmp, fps) if kind == 'gif' else _Mp4Frames(scene.fig, tmp, fps)
     try:
         for snap, array in zip(shown, arrays):
             scene.show(array, snap.time_ns * 1e-9)

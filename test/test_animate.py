@@ -174,3 +174,29 @@ def test_a_bag_without_the_outputs_is_refused(tmp_path: Path, capsys: pytest.Cap
     bag = share_path('bags', 'paper_wind_tunnel_inputs')
     assert main(['plot', str(bag), '--out', str(tmp_path / 'p'), '--animate', str(tmp_path / 'a.gif')]) == 2
     assert 'no messages on /load/pose' in capsys.readouterr().err
+
+
+def test_drawing_only_what_moves_gives_the_full_draw_pixel_for_pixel(short_bag: Path) -> None:
+    """Every GIF frame keeps the still part of one full draw and draws the moving artists on it:
+    each frame equals a full draw of the same scene, pixel for pixel, across the slew."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from crane_wind_sim.animate import _Scene, bag_values, states
+
+    values, _ = bag_values(short_bag)
+    shown = states(short_bag, values, speed=1.0, fps=10.0)
+    params = markers.MarkerParams.from_values(values)
+    arrays = [markers.marker_array(snap, params) for snap in shown]
+    blitted, full = _Scene(arrays, 'x'), _Scene(arrays, 'x')
+    blit_canvas, full_canvas = FigureCanvasAgg(blitted.fig), FigureCanvasAgg(full.fig)
+    first = None
+    for k in (0, len(arrays) // 2, len(arrays) - 1):
+        t = shown[k].time_ns * 1e-9
+        blitted.show(arrays[k], t)
+        blitted.blit(blit_canvas)
+        full.show(arrays[k], t)
+        full_canvas.draw()
+        got = np.asarray(blit_canvas.buffer_rgba())
+        assert np.array_equal(got, np.asarray(full_canvas.buffer_rgba())), f'frame {k}'
+        first = got.copy() if first is None else first
+    assert not np.array_equal(first, got)  # the frames compared differ: the load moved
