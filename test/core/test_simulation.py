@@ -236,18 +236,23 @@ def test_tick_size_does_not_matter() -> None:
 def test_constraint_drift_stays_below_a_micrometre_for_an_hour() -> None:
     """An hour of gusty wind and slewing back and forth at 100 Hz: | |d| - chi | < 1e-6 m throughout.
 
-    The constraint error is sampled every second of sim time (3600 samples) and at the end.
+    The constraint error is sampled every second of sim time (3600 samples) and at the end. Each
+    second runs as one compiled block (advance_many: the numbers of advance() tick by tick,
+    test_batch.py), the inputs set before every tick.
     """
     sim = Simulation(params(mass=1200.0, size=(2.21, 0.85, 0.85), hook=None, length=3.0,
                             cd=1.05, rtol=1e-6, atol=1e-9, command_timeout=0.5))
-    worst = 0.0
-    for k in range(360_000):
+
+    def inputs(_: int) -> None:
+        k = sim.time_ns // 10_000_000
         t = k * 0.01
         sim.set_wind((12.0 + 6.0 * math.sin(0.7 * t) + 3.0 * math.sin(2.3 * t), 2.0 * math.sin(0.3 * t), 0.0))
         sim.command_velocity('slew', 0.2 if (k // 2000) % 2 == 0 else -0.2)
-        sim.advance()
-        if k % 100 == 99:
-            worst = max(worst, abs(sim.snapshot().constraint_error))
+
+    worst = 0.0
+    for _ in range(3600):
+        sim.advance_many(100, inputs)
+        worst = max(worst, abs(sim.snapshot().constraint_error))
     assert sim.time_ns == 3600 * 10**9
     assert worst < 1e-6
     assert np.all(np.isfinite(sim.state))
