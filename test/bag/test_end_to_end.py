@@ -183,16 +183,17 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
     assert position.samples > 100 and position.max <= 1e-9, text
 
     # A 5 cm shift or a 2 deg twist is no exact replay, and fails against limits of 3 cm and 1 deg;
-    # against 1 % of the scales too where the run is short (in real time the swing is about 2.5 m;
-    # as fast as possible the run lasts minutes of sim time, and the swing grows past 5 m).
+    # against 1 % of the scales too where the run is short (in real time the swing is about 2.5 m).
+    # As fast as possible the run lasts minutes of sim time, each validation of it about 13 s: the
+    # shift alone shows that its check sees 5 cm (test_validate.py holds the rest on short runs).
     limits = Tolerances(position_m=0.03, angle_deg=1.0)
-    for name, altered in (('shifted', shift(0.05)), ('twisted', twist(2.0))):
-        changed = altered_poses(bag, tmp_path / name, altered)
-        assert not validate(changed, tolerances=limits).passed
-        default = validate(changed)
-        assert not default.reproduced, format_report(default)
+    altered = (('shifted', shift(0.05)), ('twisted', twist(2.0)))
+    for name, alter in altered if setup == 'real time at 100 Hz' else altered[:1]:
+        changed = altered_poses(bag, tmp_path / name, alter)
+        strict = validate(changed, tolerances=limits)
+        assert not strict.passed and not strict.reproduced, format_report(strict)
         if setup == 'real time at 100 Hz':
-            assert not default.passed, format_report(default)
+            assert not validate(changed).passed
     if setup == 'real time at 100 Hz':  # the fused run has no receive-time replay
         plain = copy_bag(bag, tmp_path / 'plain', times=lambda topic, t, _d: None if '/applied/' in topic else t)
         approximate = validate(plain)
