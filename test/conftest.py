@@ -134,6 +134,11 @@ def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
         time.sleep(0.05)
 
 
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the slow tests first: under xdist a long test that starts last leaves the other workers idle."""
+    items.sort(key=lambda item: item.get_closest_marker('slow') is None)
+
+
 def pytest_configure(config: pytest.Config) -> None:
     """Register the suite's markers."""
     config.addinivalue_line('markers', 'slow: takes more than a few seconds (-m "not slow")')

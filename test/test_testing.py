@@ -124,6 +124,7 @@ def test_sim_time_with_the_installed_executable(crane_sim_factory, installed_nod
     sim.wait_for(lambda: wind_x() == 3.0, what='the fed wind at its sim time')
 
 
+@pytest.mark.slow
 def test_a_recorded_lockstep_run_validates_exactly(crane_sim_factory, tmp_path: Path) -> None:
     """record() captures a lockstep run whole: validate re-simulates it with no error at all."""
     sim = crane_sim_factory(steps_per_call=5)
@@ -141,6 +142,7 @@ def test_a_recorded_lockstep_run_validates_exactly(crane_sim_factory, tmp_path: 
     assert report.wind_ticks is None or report.wind_ticks[0] == 0, text
 
 
+@pytest.mark.slow
 def test_the_copyable_example_passes(tmp_path: Path) -> None:
     """examples/test_my_controller.py passes as a user runs it: pytest, the plugin, no conftest."""
     result = subprocess.run(

@@ -44,6 +44,7 @@ def recorded_parameters(bag: Path) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> None:
     """5 s of the real anemometer record through the live node re-simulate within 1 % of scale.
 

@@ -6,6 +6,7 @@ import time
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pytest
 import yaml
 from geometry_msgs.msg import PoseStamped
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -40,6 +41,7 @@ def offered(bag: Path) -> dict[str, tuple[str, str, str]]:
     return out
 
 
+@pytest.mark.slow
 def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
     """Recording a bag's playback gives its messages byte for byte, in order, with its QoS."""
     first, second = tmp_path / 'first', tmp_path / 'second'

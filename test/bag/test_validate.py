@@ -406,6 +406,7 @@ def test_absolute_tolerances_must_be_finite_and_non_negative(tunnel_run: Path) -
             validate(tunnel_run, tolerances=Tolerances(position_m=bad))
 
 
+@pytest.mark.slow
 def test_against_compares_two_recorded_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """validate A --against B: a run against itself is exact; against a copy shifted 5 cm it fails on position."""
     same = compare_runs(GOLDEN_CYCLE, GOLDEN_CYCLE)

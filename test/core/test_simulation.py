@@ -233,6 +233,7 @@ def test_tick_size_does_not_matter() -> None:
     np.testing.assert_allclose(finals[0], finals[1], atol=1e-7)
 
 
+@pytest.mark.slow
 def test_constraint_drift_stays_below_a_micrometre_for_an_hour() -> None:
     """An hour of gusty wind and slewing back and forth at 100 Hz: | |d| - chi | < 1e-6 m throughout.
 

@@ -101,6 +101,7 @@ def contiguous(values: list[int]) -> bool:
     return bool(values) and values == list(range(values[0], values[-1] + DT_NS, DT_NS))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sig', [signal.SIGTERM, signal.SIGKILL], ids=['SIGTERM', 'SIGKILL'])
 def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, sig: int) -> None:
     """Recorder A gets sig mid-run, then the node; recorder B records throughout.

@@ -12,6 +12,7 @@ SHORT_S = 10.0
 """Sim seconds of the run in every test session (about half a minute of wall time on two shared cores)."""
 
 
+@pytest.mark.slow
 def test_soak_short(tmp_path: Path, ros_domain_id: int) -> None:
     """10 s at 1 kHz in lockstep, gusts and the working cycle, recorded: every tick, bounded memory."""
     report = run_soak(SHORT_S, tmp_path, domain_id=ros_domain_id, sample_s=2.5)

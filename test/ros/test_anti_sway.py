@@ -137,6 +137,7 @@ def _residual_swing(sim: CraneSim, *, shaper: str) -> tuple[float, float]:
     return float(np.max(np.hypot(*(offsets - offsets.mean(axis=0)).T))), stopped
 
 
+@pytest.mark.slow
 def test_anti_sway_leaves_a_fifth_of_the_swing_of_a_90_degree_slew_in_gusts(crane_sim_factory) -> None:
     """Over DDS, in lockstep: the controller's residual swing is at most 20 % of the unshaped one.
 

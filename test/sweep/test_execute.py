@@ -99,6 +99,7 @@ def test_a_directory_in_use_is_refused(tmp_path: Path) -> None:
     assert run_sweep(spec_of(small(runs=1)), tmp_path, workers=1, plots=False).executed == 2
 
 
+@pytest.mark.slow
 def test_ctrl_c_on_the_command_line_then_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """SIGINT to `crane-wind-sim sweep` on two workers: exit 130, finished runs kept; the same command resumes."""
     # 24 runs of 100 s of sim time: seconds of work left when the first ends, more than a busy
