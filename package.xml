@@ -30,6 +30,7 @@
        no rosdep key: they are installed from pip, see requirements.txt. -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>urdfdom_py</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -385,16 +385,18 @@ class TfEncoder:
         self._layout = layout
         self._encode = layout.encoder()
 
-    def row_layout(self) -> tuple[_Layout, tuple[tuple[int, ...], ...]]:
+    def row_layout(
+        self, columns: tuple[tuple[int, ...], ...] = TF_ROW_COLUMNS,
+    ) -> tuple[_Layout, tuple[tuple[int, ...], ...]]:
         """Return the layout and row columns (RowPacker) of /tf as frames.dynamic_transforms makes it.
 
         The frames must be frames.Frames.dynamic(): the boom tip (at the tip, turned by the slew
-        about z), then the load (its pose).
+        about z), then the load (its pose); columns TF_ROW_COLUMNS[2:] go with the load's alone.
         """
-        if len(self.frames) != len(TF_ROW_COLUMNS) // 2:
-            msg = f'{len(self.frames)} frames for the {len(TF_ROW_COLUMNS) // 2} of frames.dynamic_transforms'
+        if len(self.frames) != len(columns) // 2:
+            msg = f'{len(self.frames)} frames for the {len(columns) // 2} of the row columns'
             raise ValueError(msg)
-        return self._layout, TF_ROW_COLUMNS
+        return self._layout, columns
 
     def encode(self, time_ns: int, transforms: Sequence[tuple[float, ...]]) -> bytes:
         """Return the message's bytes: each transform stamped time_ns, one (x, y, z, qx, qy, qz, qw) a frame."""

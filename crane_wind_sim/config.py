@@ -192,6 +192,9 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('publish_tf', 'bool', True,
               'Publish /tf (frame_id -> boom tip, -> load) and /tf_static (load -> hook), '
               'where tf2_msgs is installed.', True),
+    ParamSpec('publish_boom_tip_tf', 'bool', True,
+              'Publish frame_id -> boom tip on /tf (false: leave the crane frames to a robot_state_publisher '
+              'fed with robot_description and joint_states).', True),
     ParamSpec('tf_rate_hz', 'double', 0.0,
               'Rate of /tf in sim time, Hz (0 = every tick).', True, 0.0, 1.0e6),
     ParamSpec('real_time_factor', 'double', 1.0,

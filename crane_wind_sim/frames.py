@@ -61,9 +61,13 @@ class Frames(NamedTuple):
             raise ParameterError(msg)
         return cls(*ids)
 
-    def dynamic(self) -> tuple[tuple[str, str], ...]:
-        """Return the (parent, child) pairs of /tf, in the order of dynamic_transforms()."""
-        return ((self.world, self.boom_tip), (self.world, self.load))
+    def dynamic(self, *, boom_tip: bool = True) -> tuple[tuple[str, str], ...]:
+        """Return the (parent, child) pairs of /tf, in the order of dynamic_transforms().
+
+        boom_tip False: the load's alone (a robot_state_publisher gives the crane's frames).
+        """
+        pairs = ((self.world, self.boom_tip), (self.world, self.load))
+        return pairs if boom_tip else pairs[1:]
 
     def static(self) -> tuple[tuple[str, str], ...]:
         """Return the (parent, child) pairs of /tf_static, in the order of static_transforms()."""

@@ -50,9 +50,10 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from .. import cdr, config, interface, markers
+from .. import cdr, config, interface, markers, urdf
 from ..core import (
     Applied,
     DivergenceError,
@@ -92,6 +93,9 @@ STOP_POLL_S = 0.5
 """Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
 
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+_DESCRIPTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                              durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""robot_description's QoS, as robot_state_publisher's: a late subscriber gets the last URDF."""
 
 
 def _qos(kind: str) -> QoSProfile:
@@ -225,6 +229,7 @@ class CraneSimNode(Node):
             msg = f'unknown parameter{"s" if len(leftover) > 1 else ""} {names} (no such topic or QoS policy)'
             raise ParameterError(msg)
         self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)  # type: ignore[arg-type]  # set by LoadParams
+        self._publish_description()
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
@@ -288,6 +293,8 @@ class CraneSimNode(Node):
             self.create_publisher(ClockMsg, '/clock', _CLOCK_QOS) if self._values['publish_clock'] else None
         )
         self._diagnostics_publisher = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._description_publisher = self.create_publisher(String, urdf.TOPIC, _DESCRIPTION_QOS)
+        self._description = ''
         self.create_service(Trigger, '~/step', self._on_step)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_service(SetBool, '~/pause', self._on_pause)
@@ -413,8 +420,17 @@ class CraneSimNode(Node):
         with self._lock:
             self._values = parameters.merged(self._values, changes)
             self._pending = True
+        if any(p.name in urdf.KINEMATIC_PARAMETERS for p in changes):
+            self._publish_description()
         if self._loop is not None:
             self._loop.wake()  # a new real_time_factor takes effect now, not after the old period
+
+    def _publish_description(self) -> None:
+        """Publish the crane's URDF on robot_description (latched) if it differs from the last."""
+        text = urdf.crane_urdf(self._values)
+        if text != self._description:
+            self._description = text
+            self._description_publisher.publish(String(data=text))
 
     def _apply_pending(self) -> None:
         if not self._pending:

@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from .. import frames, markers
-from ..cdr import TfEncoder
+from ..cdr import TF_ROW_COLUMNS, TfEncoder
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """tf2_ros's for /tf (DynamicBroadcasterQoS)."""
@@ -41,7 +41,9 @@ class TfBroadcaster:
     def __init__(self, node: Node, values: Mapping[str, Any], hook_offset: Sequence[float], msg_class: Any) -> None:
         """Create the publishers; the static frames go out at the first publish()."""
         self._frames = frames.Frames.from_values(values)
-        self._encoder = TfEncoder(self._frames.dynamic())
+        tip = bool(values['publish_boom_tip_tf'])
+        self._encoder = TfEncoder(self._frames.dynamic(boom_tip=tip))
+        self._columns = TF_ROW_COLUMNS if tip else TF_ROW_COLUMNS[2:]
         self._static_encoder = TfEncoder(self._frames.static())
         self._static = frames.static_transforms(hook_offset)
         rate = values['tf_rate_hz']
@@ -63,7 +65,7 @@ class TfBroadcaster:
 
     def row_layout(self) -> tuple[Any, tuple[tuple[int, ...], ...]]:
         """Return /tf's layout and row columns, for the node's cdr.RowPacker."""
-        return self._encoder.row_layout()
+        return self._encoder.row_layout(self._columns)
 
     def publish(self, time_ns: int, message: bytearray | None) -> None:
         """Publish /tf for the tick at time_ns if due, /tf_static the first time.
