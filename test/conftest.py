@@ -140,7 +140,14 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """Register the suite's markers."""
+    """Register the suite's markers; give the processes the suite starts a SIGHUP that stops them.
+
+    The tools keep an ignored SIGHUP, as nohup asks (crane_wind_sim.process.detached), and a
+    child inherits an ignored signal: a suite started under nohup would hand every process it
+    starts an ignored SIGHUP, and the tests that SIGHUP stops them would fail. The nohup case is
+    tested on its own (test_process.py).
+    """
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
     config.addinivalue_line('markers', 'slow: takes more than a few seconds (-m "not slow")')
     config.addinivalue_line(
         'markers', 'soak: runs for an hour or more; deselected by default (setup.cfg), run with -m soak'

@@ -34,6 +34,7 @@ from .ros.support import ROOT, Process, ros_args
 
 pytest.importorskip('websockets')
 from websockets.asyncio.client import connect
+from websockets.exceptions import ConnectionClosed
 
 STARTUP_S = 60.0
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
@@ -139,12 +140,21 @@ async def _watch(
         ]}))
         topic_of = {i: t for t, i in ids.items()}
         got: dict[str, list] = {t: [] for t in watched}
+        statuses: list[str] = []
         while any(len(got[t]) < (1 if t == '/tf_static' else want) for t in watched):
             assert time.monotonic() < deadline, (
                 f'within {timeout:g} s: ' + ', '.join(f'{t} {len(v)}' for t, v in got.items()))
-            msg = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
+            try:
+                msg = await asyncio.wait_for(ws.recv(), max(0.1, deadline - time.monotonic()))
+            except ConnectionClosed as exc:
+                counts = ', '.join(f'{t} {len(v)}' for t, v in got.items())
+                msg_ = f'{exc!r} after {counts}; the server said: {statuses or "nothing"}'
+                raise AssertionError(msg_) from None
             if isinstance(msg, str):
-                continue  # more advertisements
+                doc = json.loads(msg)
+                if doc.get('op') == 'status':
+                    statuses.append(str(doc.get('message')))
+                continue  # more advertisements, or a status
             op, sub, stamp = _HEADER.unpack_from(msg)
             assert op == MESSAGE_DATA
             got[topic_of[sub]].append((stamp, bytes(msg[_HEADER.size:])))
@@ -263,7 +273,10 @@ def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, s
             _, channels, got = asyncio.run(_watch(port, want=20, timeout=120.0, watched=watched))
         except Exception as exc:  # noqa: BLE001 - whatever the client saw, the demo's stderr says why
             _interrupted(demo)
-            pytest.fail(f'the Foxglove client: {exc!r}; the demo exited {demo.returncode}:\n{log.read_text()[-4000:]}')
+            viewer = tmp_path / 'live-crane-cycle_logs' / 'view.log'
+            served = viewer.read_text()[-4000:] if viewer.is_file() else '(no view.log)'
+            pytest.fail(f'the Foxglove client: {exc!r}; the demo exited {demo.returncode}:\n{log.read_text()[-4000:]}'
+                        f'\nits viewer:\n{served}')
         deadline = time.monotonic() + 120.0
         while line not in log.read_text() and demo.poll() is None:
             assert time.monotonic() < deadline, f'the demo did not say {line!r}:\n{log.read_text()[-4000:]}'
