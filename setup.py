@@ -14,6 +14,7 @@ data_files = [
     (f'share/{PACKAGE}/msg_config', sorted(str(x) for x in Path('msg_config').glob('*.yaml'))),
     (f'share/{PACKAGE}/foxglove', sorted(str(x) for x in Path('foxglove').glob('*.json'))),
     (f'share/{PACKAGE}/rviz', sorted(str(x) for x in Path('rviz').glob('*.rviz'))),
+    (f'share/{PACKAGE}/launch', sorted(str(x) for x in Path('launch').glob('*.launch.py'))),
 ]
 # Bags are directories (metadata.yaml plus storage file): install each file under its folder,
 # skipping hidden entries such as a BagWriter's leftover .<name>.partial-* directory.

@@ -85,6 +85,7 @@ def _parser() -> argparse.ArgumentParser:
     _validate_parser(sub)
     _sweep_parser(sub)
     _view_parser(sub)
+    _urdf_parser(sub)
     from .fmu.build import add_parser as _fmu_parser
 
     _fmu_parser(sub)
@@ -178,6 +179,39 @@ def plot(args: argparse.Namespace) -> list[Path]:
     for f in files:
         print(f)
     return files
+
+
+def _urdf_parser(sub: Any) -> None:
+    from .urdf import TOPICS
+
+    p = sub.add_parser(
+        'urdf', help="print the crane's URDF, as the node publishes it on robot_description",
+        description="Print the crane's URDF for parameter files and overrides, as the node with these "
+        "parameters publishes it on robot_description: for robot_state_publisher's robot_description "
+        "parameter, check_urdf or RViz (docs/ros2-control.md).",
+    )
+    p.add_argument('--params', action='append', type=Path, default=[], metavar='FILE',
+                   help='ROS 2 parameter file (/**/crane_wind_sim: ros__parameters:), repeatable, in order')
+    p.add_argument('-p', '--param', action='append', default=[], metavar='NAME:=VALUE',
+                   help='parameter override, as ros2 run ... -p NAME:=VALUE; repeatable')
+    p.add_argument('--joint-commands-topic', default=TOPICS['joint_commands'], metavar='TOPIC',
+                   help="the node's joint_commands topic as resolved, for the <ros2_control> block "
+                   f"(default: {TOPICS['joint_commands']})")
+    p.add_argument('--joint-states-topic', default=TOPICS['joint_states'], metavar='TOPIC',
+                   help=f"the node's joint_states topic as resolved (default: {TOPICS['joint_states']})")
+    p.add_argument('-o', '--out', type=Path, default=None, metavar='FILE', help='write to FILE instead of stdout')
+
+
+def urdf(args: argparse.Namespace) -> None:
+    """Print (or write) the crane's URDF for the parameters given."""
+    from .urdf import crane_urdf
+
+    values = config.resolve(list(args.params), list(args.param))
+    text = crane_urdf(values, {'joint_commands': args.joint_commands_topic, 'joint_states': args.joint_states_topic})
+    if args.out is None:
+        sys.stdout.write(text)
+    else:
+        args.out.write_text(text)
 
 
 def _demo_parser(sub: Any) -> None:
@@ -619,6 +653,8 @@ def _run(args: argparse.Namespace) -> int:
         return sweep(args)
     elif args.command == 'view':
         view(args)
+    elif args.command == 'urdf':
+        urdf(args)
     elif args.command == 'fmu':
         from .fmu.build import run as build_fmu
 

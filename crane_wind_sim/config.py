@@ -77,6 +77,12 @@ def _joint_specs() -> list[ParamSpec]:
                 f'joints.{name}.max_acceleration', 'double', lim.max_acceleration,
                 f'{name} acceleration limit, {u}/s^2 (ramp time = speed / this).', low=0.0,
             ),
+            ParamSpec(
+                f'joints.{name}.command_interface', 'string', 'velocity',
+                f"How ros2_control commands {name}: its <ros2_control> command interface, by which "
+                f"packed joint_commands arrays are read ('velocity' or 'position').",
+                choices=('velocity', 'position'),
+            ),
         ]
     return specs
 

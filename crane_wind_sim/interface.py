@@ -7,7 +7,7 @@ bags and the node publishes their CDR bytes, so both speak through these functio
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -40,7 +40,8 @@ INPUTS: dict[str, Topic] = {
                            'wind vector at the anemometer, m/s, in `frame_id` (an empty frame_id is taken as it)'),
     'joint_commands': Topic('joint_commands', 'sensor_msgs/msg/JointState', 'command',
                             'any of slew, telescope, luff, winch: a velocity entry commands velocity, a position '
-                            'entry sets a target (NaN for the unused one)'),
+                            'entry sets a target (NaN: not commanded); one entry per name, or packed as '
+                            'ros2_control writes them (`joints.<name>.command_interface`)'),
     'commands': Topic('~/commands', 'std_msgs/msg/Float64MultiArray', 'command',
                       'four entries in joint order, velocity or position per `command_interface`'),
 }
@@ -330,6 +331,7 @@ def apply_input(
     msg: Any,
     *,
     command_interface: str = 'velocity',
+    joint_interfaces: Mapping[str, str] | None = None,
     frame_id: str = 'world',
 ) -> list[str]:
     """Apply an input message to the simulation.
@@ -339,6 +341,8 @@ def apply_input(
         key: INPUTS key of the topic it came on.
         msg: The message (rosbags object).
         command_interface: Meaning of ~/commands entries, 'velocity' or 'position'.
+        joint_interfaces: Joint name -> its declared command interface (command_interfaces()), by
+            which packed joint_commands arrays are read; None: every joint by velocity.
         frame_id: The world frame; a wind vector in another frame is refused.
 
     Returns:
@@ -359,7 +363,7 @@ def apply_input(
         sim.set_wind((v.x, v.y, v.z))
         return []
     if key == 'joint_commands':
-        return _apply_joint_state(sim, msg)
+        return _apply_joint_state(sim, msg, joint_interfaces)
     if key == 'commands':
         data = _finite_list(msg.data)
         if len(data) != len(JOINT_NAMES):
@@ -387,17 +391,46 @@ def _command(sim: Simulation, name: str, mode: str, value: float) -> list[str]:
     return []
 
 
-def _apply_joint_state(sim: Simulation, msg: Any) -> list[str]:
+COMMAND_INTERFACES = ('velocity', 'position')
+"""What a joint's commands may be: the ros2_control command interface names the node takes."""
+
+
+def command_interfaces(values: Mapping[str, Any]) -> dict[str, str]:
+    """Return joint name -> its declared command interface (``joints.<name>.command_interface``)."""
+    return {name: values.get(f'joints.{name}.command_interface', 'velocity') for name in JOINT_NAMES}
+
+
+def _unpacked(names: list[str], pos: list[float], vel: list[float],
+              interfaces: Mapping[str, str]) -> tuple[list[float], list[float]]:
+    """Return per-name position and velocity arrays (NaN: not commanded) of a joint_commands message.
+
+    A message holds either one entry per name in each array it fills, or, as ros2_control's
+    JointStateTopicSystem writes it, each array packed: the commands of the named joints that declare
+    that interface, in the order of the names.
+    """
+    if all(not arr or len(arr) == len(names) for arr in (pos, vel)):
+        return pos, vel
+    want = {kind: [n for n in names if interfaces[n] == kind] for kind in COMMAND_INTERFACES}
+    if len(pos) == len(want['position']) and len(vel) == len(want['velocity']):
+        given = {'position': iter(pos), 'velocity': iter(vel)}
+        out = {kind: [math.nan] * len(names) for kind in COMMAND_INTERFACES}
+        for i, name in enumerate(names):
+            out[interfaces[name]][i] = next(given[interfaces[name]])
+        return out['position'], out['velocity']
+    declared = ', '.join(f'{n} {interfaces[n]}' for n in names)
+    text = (f'joint_commands has {len(names)} names but {len(pos)} position and {len(vel)} velocity entries, '
+            f'neither one per name nor packed by the declared command interfaces ({declared}): '
+            f'set joints.<name>.command_interface to the interface each joint is commanded by')
+    raise InputError(text)
+
+
+def _apply_joint_state(sim: Simulation, msg: Any, interfaces: Mapping[str, str] | None = None) -> list[str]:
     names = list(msg.name)
     pos = _finite_list(msg.position)
     vel = _finite_list(msg.velocity)
     if not names:
         text = 'joint_commands names no joint'
         raise InputError(text)
-    for label, arr in (('position', pos), ('velocity', vel)):
-        if arr and len(arr) != len(names):
-            text = f'joint_commands has {len(names)} names but {len(arr)} {label} entries'
-            raise InputError(text)
     unknown = [n for n in names if n not in JOINT_NAMES]
     if unknown:
         text = f'joint_commands names unknown joint(s) {unknown!r} (known: {", ".join(JOINT_NAMES)})'
@@ -405,6 +438,7 @@ def _apply_joint_state(sim: Simulation, msg: Any) -> list[str]:
     if len(set(names)) != len(names):
         text = f'joint_commands names a joint twice: {names!r}'
         raise InputError(text)
+    pos, vel = _unpacked(names, pos, vel, interfaces if interfaces is not None else command_interfaces({}))
     if not pos and vel and all(map(math.isfinite, vel)):  # velocities only, all given: what a controller sends
         return [w for name, v in zip(names, vel) for w in _command(sim, name, 'velocity', v)]
     plan: list[tuple[str, str, float]] = []
@@ -421,7 +455,7 @@ def _apply_joint_state(sim: Simulation, msg: Any) -> list[str]:
             plan.append((name, 'velocity', v))
         elif math.isfinite(p):
             plan.append((name, 'position', p))
-        else:
-            text = f'joint_commands {name} has neither a finite position nor a finite velocity'
-            raise InputError(text)
+    if not plan:  # ros2_control sends NaN for the joints no active controller claims
+        text = f'joint_commands {", ".join(names)}: neither a finite position nor a finite velocity'
+        raise InputError(text)
     return [w for name, mode, value in plan for w in _command(sim, name, mode, value)]

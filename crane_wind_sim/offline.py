@@ -6,7 +6,7 @@ the node in lockstep give the same outputs for the same inputs.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
 from .core import InputError, Simulation, Snapshot
@@ -34,6 +34,7 @@ def ticks(
     *,
     duration_ns: int,
     command_interface: str = 'velocity',
+    joint_interfaces: Mapping[str, str] | None = None,
     frame_id: str = 'world',
     on_warning: Callable[[int, str], None] | None = None,
 ) -> Iterator[int]:
@@ -47,6 +48,7 @@ def ticks(
         inputs: Input messages sorted by time.
         duration_ns: Sim time to stop at, ns.
         command_interface: Meaning of ~/commands entries.
+        joint_interfaces: Joint name -> declared command interface, for packed joint_commands.
         frame_id: The world frame.
         on_warning: Called with (time_ns, text) for each clamped command.
 
@@ -60,7 +62,8 @@ def ticks(
         while nxt is not None and nxt.time_ns <= sim.time_ns:
             try:
                 warnings = apply_input(
-                    sim, nxt.key, nxt.msg, command_interface=command_interface, frame_id=frame_id
+                    sim, nxt.key, nxt.msg, command_interface=command_interface, joint_interfaces=joint_interfaces,
+                    frame_id=frame_id,
                 )
             except InputError as exc:
                 msg = f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}'
@@ -80,6 +83,7 @@ def run(
     duration_ns: int,
     on_tick: Callable[[Snapshot], None],
     command_interface: str = 'velocity',
+    joint_interfaces: Mapping[str, str] | None = None,
     frame_id: str = 'world',
     on_warning: Callable[[int, str], None] | None = None,
 ) -> None:
@@ -90,6 +94,7 @@ def run(
         IntegrationError: The integrator failed.
     """
     for _ in ticks(sim, inputs, duration_ns=duration_ns, command_interface=command_interface,
+                   joint_interfaces=joint_interfaces,
                    frame_id=frame_id, on_warning=on_warning):
         on_tick(sim.snapshot())
 
@@ -100,6 +105,7 @@ def batches(
     *,
     duration_ns: int,
     command_interface: str = 'velocity',
+    joint_interfaces: Mapping[str, str] | None = None,
     frame_id: str = 'world',
     on_warning: Callable[[int, str], None] | None = None,
     on_pull: Callable[[int, InputMessage], None] | None = None,
@@ -111,7 +117,7 @@ def batches(
     Simulation.snapshots(batch) gives what snapshot() would show after each tick.
 
     Args:
-        sim, inputs, duration_ns, command_interface, frame_id, on_warning: As for ticks().
+        sim, inputs, duration_ns, command_interface, joint_interfaces, frame_id, on_warning: As for ticks().
         on_pull: Called with (tick index from the start, message) as each input message is
             taken from inputs: the first before tick 0, each next one as the one before it is
             applied (where ticks() takes them).
@@ -137,7 +143,8 @@ def batches(
         t = sim.time_ns
         while nxt is not None and nxt.time_ns <= t:
             try:
-                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=command_interface, frame_id=frame_id)
+                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=command_interface,
+                                       joint_interfaces=joint_interfaces, frame_id=frame_id)
             except InputError as exc:
                 failure = InputError(f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}')
                 return False

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import Any, NamedTuple
-from xml.sax.saxutils import quoteattr
+from xml.sax.saxutils import escape, quoteattr
 
 from . import config
 from .core import JOINT_NAMES
@@ -42,9 +42,22 @@ ROBOT_NAME = 'crane'
 TOPIC = 'robot_description'
 """Where the node publishes the URDF (std_msgs/String, reliable, transient local; in its namespace)."""
 
-KINEMATIC_PARAMETERS: frozenset[str] = frozenset(
-    {'crane.pivot_radius', 'crane.pivot_height', 'frame_id', 'boom_tip_frame_id'}
-    | {f'joints.{name}.{what}' for name in JOINT_NAMES for what in ('min', 'max', 'max_velocity')}
+HARDWARE_PLUGIN = 'joint_state_topic_hardware_interface/JointStateTopicSystem'
+"""ros2_control's hardware interface for a simulator on topics (Jazzy)."""
+TRIGGER_THRESHOLD = -1.0
+"""The plugin's trigger_joint_command_threshold: it writes only while the summed |state - command|
+exceeds this, so -1 has it write every cycle. Its default (1e-5) stops resending a velocity the
+joint already tracks, and the node's dead-man (commands.timeout) would then stop the joint."""
+STATE_INTERFACES = ('position', 'velocity', 'effort')
+"""What joint_states carries for every joint (effort: the winch's is the tension, the others' 0).
+The plugin's read() sets each finite field, and fails on one the block does not declare."""
+TOPICS = {'joint_commands': '/joint_commands', 'joint_states': '/joint_states'}
+"""The node's joint topics, resolved in the root namespace without remapping."""
+
+URDF_PARAMETERS: frozenset[str] = frozenset(
+    {'crane.pivot_radius', 'crane.pivot_height', 'frame_id', 'boom_tip_frame_id', 'rope.length'}
+    | {f'crane.initial.{name}' for name in ('slew', 'telescope', 'luff')}
+    | {f'joints.{name}.{what}' for name in JOINT_NAMES for what in ('min', 'max', 'max_velocity', 'command_interface')}
 )
 """The parameters the URDF is made from: a change of one publishes robot_description again."""
 
@@ -108,8 +121,44 @@ def _joint(name: str, kind: str, parent: str, child: str, *, xyz: tuple[float, f
     return '\n'.join(out) + '\n'
 
 
-def crane_urdf(values: Mapping[str, Any]) -> str:
+def ros2_control(values: Mapping[str, Any], topics: Mapping[str, str] = TOPICS) -> str:
+    """Return the URDF's <ros2_control> block: the four joints on the node's joint topics.
+
+    Each joint has the command interface of ``joints.<name>.command_interface`` and the state
+    interfaces of STATE_INTERFACES, its position starting at the node's initial joint position
+    (the winch's at rope.length). The plugin writes a JointState naming all four joints, each array
+    packed with the commands of the joints that declare it; the node reads it so.
+
+    Args:
+        values: Flat parameter values (complete, as config.defaults() fills them).
+        topics: The node's resolved 'joint_commands' and 'joint_states' topics.
+    """
+    initial = {'slew': values['crane.initial.slew'], 'telescope': values['crane.initial.telescope'],
+               'luff': values['crane.initial.luff'], 'winch': values['rope.length']}
+    out = [f'  <ros2_control name="{ROBOT_NAME}" type="system">', '    <hardware>',
+           f'      <plugin>{HARDWARE_PLUGIN}</plugin>',
+           f'      <param name="joint_commands_topic">{escape(topics["joint_commands"])}</param>',
+           f'      <param name="joint_states_topic">{escape(topics["joint_states"])}</param>',
+           f'      <param name="trigger_joint_command_threshold">{_f(TRIGGER_THRESHOLD)}</param>',
+           '    </hardware>']
+    for name in JOINT_NAMES:
+        out += [f'    <joint name="{name}">',
+                f'      <command_interface name="{values[f"joints.{name}.command_interface"]}"/>',
+                '      <state_interface name="position">',
+                f'        <param name="initial_value">{_f(initial[name])}</param>',
+                '      </state_interface>',
+                *(f'      <state_interface name="{kind}"/>' for kind in STATE_INTERFACES[1:]),
+                '    </joint>']
+    out.append('  </ros2_control>')
+    return '\n'.join(out) + '\n'
+
+
+def crane_urdf(values: Mapping[str, Any], topics: Mapping[str, str] = TOPICS) -> str:
     """Return the crane's URDF (XML text) for flat parameter values (defaults fill gaps).
+
+    Args:
+        values: Flat parameter values.
+        topics: The node's resolved joint topics, for the <ros2_control> block (ros2_control()).
 
     Raises:
         ParameterError: A frame id is invalid (Frames.from_values) or a parameter is (to_sim_params).
@@ -151,6 +200,7 @@ def crane_urdf(values: Mapping[str, Any]) -> str:
         _link(links.rope_plumb),
         _joint('winch', 'prismatic', links.boom_tip, links.rope_plumb, axis=(0.0, 0.0, -1.0),
                limit=(winch.min, winch.max, winch.max_velocity)),
+        ros2_control(v, topics),
         '</robot>\n',
     ]
     return ''.join(parts)

@@ -20,8 +20,9 @@ def _write(tmp_path: Path, text: str) -> Path:
 
 
 def test_shipped_files_are_valid() -> None:
-    """Every file in msg_config/ loads and maps onto valid parameters."""
-    files = sorted((ROOT / 'msg_config').glob('*.yaml'))
+    """Every parameter file of the node in msg_config/ loads and maps onto valid parameters (the other
+    file there, ros2_controllers.yaml, is the controller manager's: test_ros2_control_files.py)."""
+    files = sorted(p for p in (ROOT / 'msg_config').glob('*.yaml') if p.name != 'ros2_controllers.yaml')
     assert len(files) >= 2
     for path in files:
         params = config.to_sim_params(config.resolve([path]))

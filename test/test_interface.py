@@ -7,13 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from crane_wind_sim.core import InputError, SimParams, Simulation
+from crane_wind_sim.core import JOINT_NAMES, InputError, SimParams, Simulation
 from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.interface import (
     INPUTS,
     OUTPUTS,
     TYPESTORE,
     apply_input,
+    command_interfaces,
     deserialize,
     input_key,
     output_messages,
@@ -115,9 +116,9 @@ def test_wind_inputs() -> None:
     ('names', 'pos', 'vel', 'match'),
     [
         (['boom'], [], [0.1], r"unknown joint\(s\) \['boom'\]"),
-        (['slew', 'luff'], [], [0.1], r'2 names but 1 velocity entries'),
+        (['slew', 'luff'], [], [0.1], r'2 names but 0 position and 1 velocity entries, neither one per name nor packed'),
         (['slew'], [1.0], [0.1], r'slew has both a position and a velocity'),
-        (['slew'], [math.nan], [math.nan], r'slew has neither a finite position nor a finite velocity'),
+        (['slew'], [math.nan], [math.nan], r'joint_commands slew: neither a finite position nor a finite velocity'),
         (['winch'], [], [math.inf], r'winch is infinite'),
         ([], [], [], r'names no joint'),
         (['slew', 'slew'], [], [0.1, 0.2], r'names a joint twice'),
@@ -137,6 +138,42 @@ def test_joint_commands_and_clamping() -> None:
     warnings = apply_input(sim, 'joint_commands', _joint_cmd(['slew', 'luff'], [math.nan, 2.0], [0.5, math.nan]))
     assert sim.input_status().command_modes == ('velocity', 'hold', 'position', 'hold')
     assert warnings == ['slew velocity command 0.5 clamped to 0.3', 'luff position command 2 clamped to 1.4']
+
+
+def test_packed_joint_commands_are_read_by_the_declared_interfaces() -> None:
+    """As JointStateTopicSystem writes them: every name, each array packed in name order with the
+    commands of the joints that declare that interface (here the winch by position)."""
+    declared = command_interfaces({'joints.winch.command_interface': 'position'})
+    assert declared == {'slew': 'velocity', 'telescope': 'velocity', 'luff': 'velocity', 'winch': 'position'}
+    sim = Simulation(SimParams())
+    apply_input(sim, 'joint_commands', _joint_cmd(list(JOINT_NAMES), [3.5], [0.1, 0.05, -0.02]),
+                joint_interfaces=declared)
+    assert sim.input_status().command_modes == ('velocity', 'velocity', 'velocity', 'position')
+    assert sim.applied().velocity[:3] == (0.1, 0.05, -0.02)
+    assert sim.applied().position[3] == 3.5
+
+    # A subset of the joints, in another order.
+    sim = Simulation(SimParams())
+    apply_input(sim, 'joint_commands', _joint_cmd(['winch', 'luff'], [2.5], [0.03]), joint_interfaces=declared)
+    assert sim.input_status().command_modes == ('hold', 'hold', 'velocity', 'position')
+    assert (sim.applied().velocity[2], sim.applied().position[3]) == (0.03, 2.5)
+
+    # Counts that fit neither reading name the parameter to set; nothing is applied.
+    sim = Simulation(SimParams())
+    with pytest.raises(InputError, match=r'4 names but 1 position and 3 velocity entries.*'
+                                         r'\(slew velocity, telescope velocity, luff velocity, winch velocity\).*'
+                                         r'set joints.<name>.command_interface'):
+        apply_input(sim, 'joint_commands', _joint_cmd(list(JOINT_NAMES), [3.5], [0.1, 0.05, -0.02]),
+                    joint_interfaces=command_interfaces({}))
+    assert sim.input_status().command_modes == ('hold',) * 4
+
+
+def test_a_joint_no_controller_claims_is_left_alone() -> None:
+    """NaN in every field of a joint (ros2_control's unclaimed command) leaves it as it was; the
+    other joints of the message are commanded."""
+    sim = Simulation(SimParams())
+    apply_input(sim, 'joint_commands', _joint_cmd(['slew', 'luff'], [], [0.1, math.nan]))
+    assert sim.input_status().command_modes == ('velocity', 'hold', 'hold', 'hold')
 
 
 def test_forward_commands() -> None:

@@ -8,7 +8,10 @@ the core's crane.boom_tip to 1e-9 m at any joint state, the tip frame level and 
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,7 +21,11 @@ from urdf_parser_py.urdf import URDF
 from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES, ParameterError
 from crane_wind_sim.core.crane import boom_tip
-from crane_wind_sim.urdf import KINEMATIC_PARAMETERS, crane_urdf
+from crane_wind_sim.urdf import URDF_PARAMETERS, crane_urdf
+
+from .ros.topic_system import Block
+
+ROOT = Path(__file__).resolve().parents[1]
 
 CUSTOM = {
     'crane.pivot_radius': 2.1, 'crane.pivot_height': 3.4, 'boom_tip_frame_id': 'crane/boom_tip',
@@ -127,19 +134,22 @@ def test_a_tree_from_frame_id_with_the_node_joint_names_and_limits() -> None:
     assert default['slew'].limit.velocity == config.defaults()['joints.slew.max_velocity']
 
 
-def test_the_kinematic_parameters_are_what_the_urdf_is_made_of() -> None:
-    """Changing any parameter named kinematic changes the URDF; changing any other does not."""
+def test_the_urdf_parameters_are_what_the_urdf_is_made_of() -> None:
+    """Changing any parameter named in URDF_PARAMETERS changes the URDF; changing any other does not."""
     base = crane_urdf({})
     for spec in config.PARAMETERS:
-        if spec.kind != 'double' or spec.name.startswith('crane.initial'):
+        if spec.kind == 'double':
+            limited = {'joints.slew.min': -1.0, 'joints.slew.max': 1.0}  # a continuous slew has no limits to change
+            value = limited.get(spec.name, spec.default * 0.5 + 0.25 if spec.default else 0.5)
+        elif spec.choices:
+            value = next(c for c in spec.choices if c != spec.default)
+        else:
             continue
-        limited = {'joints.slew.min': -1.0, 'joints.slew.max': 1.0}  # a continuous slew has no limits to change
-        changed = {spec.name: limited.get(spec.name, spec.default * 0.5 + 0.25 if spec.default else 0.5)}
         try:
-            text = crane_urdf(changed)
+            text = crane_urdf({spec.name: value})
         except ParameterError:
             continue  # a value outside the parameter's own rules
-        assert (text != base) == (spec.name in KINEMATIC_PARAMETERS), spec.name
+        assert (text != base) == (spec.name in URDF_PARAMETERS), spec.name
     assert crane_urdf({'boom_tip_frame_id': 'a/tip'}) != base
 
 
@@ -147,3 +157,36 @@ def test_bad_frames_are_refused_by_name() -> None:
     """A frame id that TF refuses names its parameter, as the node's TF does."""
     with pytest.raises(ParameterError, match='boom_tip_frame_id'):
         crane_urdf({'boom_tip_frame_id': '/tip'})
+
+
+def test_the_ros2_control_block_is_the_topic_hardware_interface_of_the_four_joints() -> None:
+    """Plugin, the node's topics, threshold -1; per joint the parameter's command interface and
+    position (from the initial joint position), velocity, effort states; all URDF joints."""
+    text = crane_urdf({'joints.winch.command_interface': 'position', 'crane.initial.luff': 0.5, 'rope.length': 7.0},
+                      {'joint_commands': '/c/joint_commands', 'joint_states': '/c/joint_states'})
+    block = Block.from_urdf(text)
+    assert block.plugin == 'joint_state_topic_hardware_interface/JointStateTopicSystem'
+    assert block.params == {'joint_commands_topic': '/c/joint_commands', 'joint_states_topic': '/c/joint_states',
+                            'trigger_joint_command_threshold': '-1.0'}
+    assert [(j.name, j.commands, j.states) for j in block.joints] == [
+        (name, ['position' if name == 'winch' else 'velocity'], ['position', 'velocity', 'effort'])
+        for name in JOINT_NAMES]
+    assert [j.initial['position'] for j in block.joints] == [math.pi / 2, 8.0, 0.5, 7.0]
+    assert {j.name for j in block.joints} <= {j.name for j in URDF.from_xml_string(text.encode()).joints}
+
+
+def test_the_command_line_prints_the_nodes_urdf(tmp_path: Path) -> None:
+    """crane-wind-sim urdf gives crane_urdf() of the same parameters; a bad one is one line, exit 2."""
+    params = ROOT / 'msg_config' / 'paper_crane.yaml'
+    args = [sys.executable, '-m', 'crane_wind_sim', 'urdf', '--params', str(params), '-p', 'joints.luff.max:=1.2',
+            '--joint-states-topic', '/crane/joint_states']
+    result = subprocess.run(args, capture_output=True, text=True, timeout=60, check=True)
+    values = config.resolve([params], ['joints.luff.max:=1.2'])
+    assert result.stdout == crane_urdf(values, {'joint_commands': '/joint_commands',
+                                                'joint_states': '/crane/joint_states'})
+    bad = subprocess.run([*args[:4], '-p', 'joints.luff.command_interface:=torque'], capture_output=True, text=True,
+                         timeout=60, check=False)
+    assert bad.returncode == 2
+    assert bad.stderr.strip().splitlines() == [
+        "crane-wind-sim: error: parameter 'joints.luff.command_interface' must be one of velocity, position, "
+        "got 'torque'"]

@@ -33,7 +33,7 @@ from ..core.checks import number
 from ..core.jit import ENABLED as COMPILED
 from ..core.simulation import snapshot_of_row
 from ..errors import SimulateError
-from ..interface import INPUTS, OUTPUTS, input_key, input_topics, output_messages, resolve
+from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, output_messages, resolve
 from ..offline import InputMessage, batches, run
 from ..package import __version__
 from ..scenarios import DEFAULT_SCENARIO, SCENARIOS
@@ -271,7 +271,7 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
         progress(snap.time_ns)
 
     run(sim, fed(), duration_ns=duration_ns, on_tick=on_tick, command_interface=values['command_interface'],
-        frame_id=frame_id, on_warning=_warn_at(warn))
+        joint_interfaces=command_interfaces(values), frame_id=frame_id, on_warning=_warn_at(warn))
 
 
 def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any], writer: BagWriter,
@@ -298,6 +298,7 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     last: int | None = None
     base = 0
     for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface'],
+                         joint_interfaces=command_interfaces(values),
                          frame_id=frame_id, on_warning=_warn_at(warn), on_pull=pulled):
         n = batch.states.shape[0]
         times = batch.times_ns()

@@ -88,6 +88,7 @@ from ..interface import (
     OUTPUTS,
     applied_joints,
     apply_input,
+    command_interfaces,
     input_key,
     input_topics,
     parameter_values,
@@ -629,7 +630,8 @@ def _resimulate(bag: Path, plan: _Plan, *, duration_ns: int) -> tuple[_Run, int,
         while k < len(inputs) and inputs[k][0] <= sim.time_ns:
             try:
                 apply_input(sim, inputs[k][1], inputs[k][2],
-                            command_interface=values['command_interface'], frame_id=values['frame_id'])
+                            command_interface=values['command_interface'],
+                            joint_interfaces=command_interfaces(values), frame_id=values['frame_id'])
             except InputError:
                 invalid += 1  # the node ignores it too
             k += 1

@@ -28,6 +28,8 @@ NODE_ONLY = (
     'diagnostics_rate_hz', 'command_interface', 'markers.', 'safety.', 'anemometers.',
 )
 """Parameters of the node that mean nothing to the FMU (not exposed)."""
+NODE_ONLY_SUFFIXES = ('.command_interface',)
+"""Ends of such names: how joints.<name>.command_interface decodes packed joint_commands."""
 
 INPUTS: tuple[str, ...] = (*(f'joint_commands.{j}' for j in JOINT_NAMES), 'wind_velocity.x', 'wind_velocity.y',
                            'wind_velocity.z')
@@ -52,7 +54,7 @@ def fmu_parameters(values: dict[str, Any]) -> list[tuple[str, str, Any]]:
     """
     out = []
     for spec in config.PARAMETERS:
-        if spec.name.startswith(NODE_ONLY):
+        if spec.name.startswith(NODE_ONLY) or spec.name.endswith(NODE_ONLY_SUFFIXES):
             continue
         value = values[spec.name]
         if spec.kind in _KINDS:

@@ -376,7 +376,8 @@ class CraneSimNode(Node):
                 return
             warnings = interface.apply_input(
                 self._sim, key, msg,
-                command_interface=self._values['command_interface'], frame_id=self._frame_id,
+                command_interface=self._values['command_interface'],
+                joint_interfaces=interface.command_interfaces(self._values), frame_id=self._frame_id,
             )
         except InputError as exc:
             self._bad(key, str(exc))
@@ -420,14 +421,17 @@ class CraneSimNode(Node):
         with self._lock:
             self._values = parameters.merged(self._values, changes)
             self._pending = True
-        if any(p.name in urdf.KINEMATIC_PARAMETERS for p in changes):
+        if any(p.name in urdf.URDF_PARAMETERS for p in changes):
             self._publish_description()
         if self._loop is not None:
             self._loop.wake()  # a new real_time_factor takes effect now, not after the old period
 
     def _publish_description(self) -> None:
         """Publish the crane's URDF on robot_description (latched) if it differs from the last."""
-        text = urdf.crane_urdf(self._values)
+        topics = {key: self.resolve_topic_name(name) for key, name in
+                  (('joint_commands', interface.INPUTS['joint_commands'].name),
+                   ('joint_states', interface.OUTPUTS['joint_states'].name))}
+        text = urdf.crane_urdf(self._values, topics)
         if text != self._description:
             self._description = text
             self._description_publisher.publish(String(data=text))

@@ -350,7 +350,7 @@ BAD = {
     ],
     'joint_commands': [
         (joint_command(['jib'], velocity=[0.1]), "unknown joint(s) ['jib']"),
-        (joint_command(['slew', 'luff'], velocity=[0.1]), '2 names but 1 velocity'),
+        (joint_command(['slew', 'luff'], velocity=[0.1]), '2 names but 0 position and 1 velocity'),
         (joint_command(['slew'], velocity=[math.nan]), 'neither a finite position nor a finite velocity'),
         (joint_command(['winch'], position=[math.inf]), 'infinite'),
         (joint_command([], velocity=[]), 'names no joint'),
