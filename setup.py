@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
 
 PACKAGE = 'crane_wind_sim'
 
@@ -24,6 +28,33 @@ for path in sorted(Path('bags').rglob('*')):
         bag_files.setdefault(f'share/{PACKAGE}/{path.parent.as_posix()}', []).append(str(path))
 data_files += sorted(bag_files.items())
 
+
+
+class BuildAndCompile(build_py):
+    """build_py, then compile the core in the built modules (crane_wind_sim.precompile).
+
+    numba keeps the machine code beside the modules, keyed on each file's modification time and
+    size, which the build and the install keep: a colcon-built node starts from the cache instead
+    of compiling for half a minute. Only when the build is installed from here (``setup.py ...
+    install``, as colcon runs it): an editable install compiles in the source tree at first use
+    (dev/bootstrap runs the precompile there), and a wheel does not keep the times. A failure is
+    reported and the build goes on: the node then compiles at its first start, and says so.
+    """
+
+    def run(self) -> None:
+        super().run()
+        if self.editable_mode or 'install' not in self.distribution.commands:
+            return
+        path = os.pathsep.join(filter(None, [self.build_lib, os.environ.get('PYTHONPATH')]))
+        env = {**os.environ, 'PYTHONPATH': path}
+        print(f'compiling the core in {self.build_lib} (python -m {PACKAGE}.precompile)', flush=True)
+        result = subprocess.run([sys.executable, '-m', f'{PACKAGE}.precompile'], cwd=self.build_lib, env=env,
+                                stdin=subprocess.DEVNULL, check=False)
+        if result.returncode != 0:
+            print(f'warning: the core was not compiled (exit {result.returncode}); crane_sim compiles it at its '
+                  'first start', file=sys.stderr)
+
+
 setup(
     name=PACKAGE,
     version='0.1.0',
@@ -31,6 +62,7 @@ setup(
     data_files=data_files,
     install_requires=['setuptools'],
     zip_safe=True,
+    cmdclass={'build_py': BuildAndCompile},
     maintainer='crane_wind_sim maintainers',
     maintainer_email='crane_wind_sim@example.com',
     description="Simulates a rotary crane's suspended load swinging under wind.",

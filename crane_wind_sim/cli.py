@@ -86,6 +86,10 @@ def _parser() -> argparse.ArgumentParser:
     _sweep_parser(sub)
     _view_parser(sub)
     _urdf_parser(sub)
+    sub.add_parser('precompile', help="compile the core ahead of its first use (numba's cache beside the modules)",
+                   description="Compile the core's numba functions once, so that the node's first start takes "
+                   "a second instead of compiling for half a minute (dev/bootstrap and a colcon build do it; "
+                   "run it after a pip install).")
     from .fmu.build import add_parser as _fmu_parser
 
     _fmu_parser(sub)
@@ -655,6 +659,10 @@ def _run(args: argparse.Namespace) -> int:
         view(args)
     elif args.command == 'urdf':
         urdf(args)
+    elif args.command == 'precompile':
+        from .precompile import main as precompile
+
+        return precompile()
     elif args.command == 'fmu':
         from .fmu.build import run as build_fmu
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -159,12 +158,11 @@ PACKAGE = 'crane_wind_sim'
 
 
 @pytest.fixture(scope='session')
-def colcon_install(tmp_path_factory: pytest.TempPathFactory, compiled_core: None) -> Path:
+def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Build the package with colcon once per session; return its install base.
 
-    The install holds copies of the modules with their modification times (setuptools keeps
-    them), so numba's disk cache of the source tree, keyed on a module's time and size, holds for
-    them too: it is copied in, and an installed node comes up without compiling the core again.
+    The build compiles the core into the install (setup.py's build_py), as a user's colcon build
+    does: an installed node comes up from numba's cache (test_package.py checks it).
     """
     base = tmp_path_factory.mktemp('colcon')
     colcon = Path(sys.executable).parent / 'colcon'
@@ -174,14 +172,7 @@ def colcon_install(tmp_path_factory: pytest.TempPathFactory, compiled_core: None
         cwd=base, capture_output=True, text=True, stdin=subprocess.DEVNULL, timeout=300, check=False,
     )
     assert result.returncode == 0, f'colcon build failed:\n{result.stdout}\n{result.stderr}'
-    install = base / 'install' / PACKAGE
-    (site,) = install.glob('lib/python3*/site-packages')
-    for cached in (ROOT / PACKAGE).rglob('__pycache__/*.nb[ic]'):
-        target = site / cached.relative_to(ROOT)
-        if target.parent.parent.is_dir():
-            target.parent.mkdir(exist_ok=True)
-            shutil.copy2(cached, target)
-    return install
+    return base / 'install' / PACKAGE
 
 
 def installed_env(install: Path) -> dict[str, str]:
@@ -201,22 +192,15 @@ def installed_node(colcon_install: Path, monkeypatch: pytest.MonkeyPatch) -> Pat
 
 @pytest.fixture(scope='session', autouse=True)
 def compiled_core() -> None:
-    """Compile the node's tick once, before a test starts a node.
+    """Compile the core once (crane_wind_sim.precompile), before a test starts a node.
 
     numba keeps what it compiles on disk beside the modules; a node started on a fresh clone then
     loads it in a second, instead of compiling for 15-20 s before it comes up (the tests wait 20 s
     for a node).
     """
-    import numpy as np
+    from crane_wind_sim.precompile import precompile
 
-    from crane_wind_sim import cdr, interface
-    from crane_wind_sim.core import SimParams, Simulation
-    from crane_wind_sim.core.simulation import SNAPSHOT_SIZE
-
-    sim, row = Simulation(SimParams()), np.empty(SNAPSHOT_SIZE)
-    sim.advance_row(row)
-    sim.step()
-    cdr.OutputEncoder().row_packer(list(interface.OUTPUTS)).pack(sim.time_ns, row)
+    precompile()
 
 
 @pytest.fixture(scope='session')

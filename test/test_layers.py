@@ -29,6 +29,7 @@ LAYERS: dict[str, int] = {
     'core': 1, 'control': 1,
     'config': 2, 'interface': 2, 'cdr': 2, 'markers': 2, 'typestore': 2, 'offline': 2, 'scenarios': 2,
     'wind_data': 2, 'wind_spec': 2, 'frames': 2, 'linear': 2, 'urdf': 2,
+    'precompile': 2,
     'bag': 3, 'ros': 3, 'sweep': 3, 'plot': 3, 'animate': 3, 'envs': 3, 'fmu': 3,
     'cli': 4, 'demo': 4, 'view': 4, 'testing': 4, '__main__': 4,
 }

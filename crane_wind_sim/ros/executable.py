@@ -25,7 +25,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from .. import config
+from .. import config, precompile
 from ..errors import ParameterError, one_line
 from ..process import follow_parent, stop_signals
 
@@ -251,11 +251,17 @@ def run_simulator(args: list[str] | None = None) -> int:
         except Exception as exc:  # noqa: BLE001 - rcl refuses malformed --ros-args with RCLError
             print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
             return 2
+        # Building the node and its first tick compile the core if the cache lacks it: say so.
+        log = rclpy.logging.get_logger(config.NODE_NAME)
         try:
-            node = CraneSimNode()
+            with precompile.noticing(log.info) as elapsed:
+                node = CraneSimNode()
+                precompile.warm()
         except ParameterError as exc:
             print(f'{prog}: error: {one_line(exc)}', file=sys.stderr)
             return 2
+        if elapsed() > precompile.NOTICE_S:
+            log.info(f'compiled the core in {elapsed():.1f} s')
         # The loop's thread waits for the GIL at most this long when a callback holds it; what
         # the set-up allocated is kept out of the collector's full passes (no long pauses).
         sys.setswitchinterval(SWITCH_INTERVAL_S)
