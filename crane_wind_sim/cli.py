@@ -634,8 +634,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = f'{exc.filename}: ' if exc.filename else ''
         print(f'{PROG}: error: {where}{exc.strerror or one_line(exc)}', file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f'{PROG}: interrupted', file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        # Interrupted while stopping after an error: say the error too, or it is lost.
+        cause = exc.__context__
+        after = f' (while stopping after: {one_line(cause)})' if isinstance(cause, Exception) else ''
+        print(f'{PROG}: interrupted{after}', file=sys.stderr)
         return 130
 
 

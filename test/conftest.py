@@ -90,6 +90,16 @@ def suite_processes(key: str = SESSION_MARK) -> dict[int, str]:
     return found
 
 
+def _state(pid: int) -> str:
+    """Return what /proc says of a process's state, parent and signals (why it did not stop)."""
+    try:
+        status = Path(f'/proc/{pid}/status').read_text()
+    except OSError:
+        return 'gone'
+    wanted = ('State', 'PPid', 'SigBlk', 'SigIgn', 'SigCgt')
+    return ', '.join(line.replace('\t', ' ') for line in status.splitlines() if line.split(':')[0] in wanted)
+
+
 def _kill(pids: dict[int, str]) -> None:
     for pid in pids:
         try:
@@ -111,7 +121,7 @@ def nothing_left_running(request: pytest.FixtureRequest) -> Iterator[None]:
     while left := {pid: cmd for pid, cmd in suite_processes().items() if pid not in before}:
         if time.monotonic() > deadline:
             _kill(left)
-            names = '; '.join(f'pid {pid}: {cmd[:200]}' for pid, cmd in sorted(left.items()))
+            names = '; '.join(f'pid {pid} ({_state(pid)}): {cmd[:200]}' for pid, cmd in sorted(left.items()))
             pytest.fail(f'{request.node.nodeid} left {len(left)} process(es) running {LEFT_GRACE_S:g} s after it'
                         f' (killed now): {names}', pytrace=False)
         time.sleep(0.05)
@@ -204,17 +214,18 @@ def compiled_core() -> None:
 
 
 @pytest.fixture(scope='session')
-def tf2_msgs_env() -> dict[str, str]:
-    """Build tf2_msgs from the ROS wheels once (dev/build_tf2_msgs, cached); return the env that finds it.
+def msgs_env() -> dict[str, str]:
+    """Build dev/msgs/ (tf2_msgs, simulation_interfaces) from the ROS wheels once (dev/build_msgs,
+    cached); return the env that finds them.
 
     The environment puts the package on PYTHONPATH and its libraries on LD_LIBRARY_PATH, for
-    subprocesses: the test process itself stays without tf2_msgs, as a pip install is.
+    subprocesses: the test process itself stays without them, as a pip install is.
     """
     result = subprocess.run(
-        [str(ROOT / 'dev' / 'build_tf2_msgs')], capture_output=True, text=True, stdin=subprocess.DEVNULL,
+        [str(ROOT / 'dev' / 'build_msgs')], capture_output=True, text=True, stdin=subprocess.DEVNULL,
         timeout=600, check=False,
     )
-    assert result.returncode == 0, f'dev/build_tf2_msgs failed:\n{result.stderr}'
+    assert result.returncode == 0, f'dev/build_msgs failed:\n{result.stderr}'
     prefix = Path(result.stdout.strip().splitlines()[-1])
     (site,) = prefix.glob('lib/python3*/site-packages')
     paths = {'PYTHONPATH': str(site), 'LD_LIBRARY_PATH': str(prefix / 'lib')}

@@ -154,6 +154,12 @@ async def _watch(
                 doc = json.loads(msg)
                 if doc.get('op') == 'status':
                     statuses.append(str(doc.get('message')))
+                    unknown = re.fullmatch(r'Unknown channel ID: (\d+)', str(doc.get('message')))
+                    if unknown:  # foxglove-sdk records a channel for a client just after advertising it
+                        channel = int(unknown.group(1))
+                        await asyncio.sleep(0.1)
+                        await ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                            {'id': ids[t], 'channelId': channel} for t in watched if channels[t]['id'] == channel]}))
                 continue  # more advertisements, or a status
             op, sub, stamp = _HEADER.unpack_from(msg)
             assert op == MESSAGE_DATA
@@ -162,9 +168,9 @@ async def _watch(
 
 
 @pytest.mark.slow
-def test_view_serves_the_live_node_to_a_foxglove_client(ros_domain_id: int, tf2_msgs_env: dict[str, str]) -> None:
+def test_view_serves_the_live_node_to_a_foxglove_client(ros_domain_id: int, msgs_env: dict[str, str]) -> None:
     """Channels advertise each topic's ROS 2 schema and CDR; the messages decode to the node's state."""
-    env = {**os.environ, **tf2_msgs_env}
+    env = {**os.environ, **msgs_env}
     node = Process(ros_args({}), env=env)
     viewer = Viewer(env)
     try:
@@ -250,7 +256,7 @@ def _interrupted(demo: subprocess.Popen) -> None:
 
 
 @pytest.mark.slow
-def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, str]) -> None:
+def test_demo_view_serves_the_demo_run(tmp_path: Path, msgs_env: dict[str, str]) -> None:
     """demo --view PORT: the viewer joins the demo's domain and serves its node while the cycle runs.
 
     Ctrl-C once the client has its messages and the demo has said where to connect: the rest of
@@ -259,7 +265,7 @@ def test_demo_view_serves_the_demo_run(tmp_path: Path, tf2_msgs_env: dict[str, s
     with socket.socket() as s:
         s.bind(('127.0.0.1', 0))
         port = s.getsockname()[1]
-    env = {**os.environ, **tf2_msgs_env}
+    env = {**os.environ, **msgs_env}
     log = tmp_path / 'demo.err'
     line = f'Foxglove: Open connection, ws://localhost:{port}'
     with log.open('w') as err:
