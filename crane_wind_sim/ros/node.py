@@ -66,7 +66,7 @@ from ..core import (
 )
 from ..core.simulation import MIN_TIP_HEIGHT, SNAPSHOT_SIZE, snapshot_of_row
 from ..core.wind import GustMeter
-from . import convert, diagnostics, parameters, tf, wind
+from . import convert, diagnostics, parameters, sim_interfaces, tf, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
 from .schedule import Schedule, percentiles
@@ -174,6 +174,8 @@ class CraneSimNode(Node):
         self._rtf: float = values['real_time_factor']
         self._pending = False
         self._paused = False
+        self._stopped = False
+        """Paused since a stop (the standard's STATE_STOPPED), until a tick or a play."""
         self._lock = threading.RLock()
         """Held by a tick, and by every callback that reads or changes what a tick uses."""
         self._inbox = threading.Lock()
@@ -230,6 +232,7 @@ class CraneSimNode(Node):
             raise ParameterError(msg)
         self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)  # type: ignore[arg-type]  # set by LoadParams
         self._publish_description()
+        self._standard = sim_interfaces.offer(self, self.get_logger().info)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
@@ -499,6 +502,7 @@ class CraneSimNode(Node):
         if not finite:
             return self._fail(f'non-finite output at t = {time_ns * 1e-9:.9g} s, not published')
         self._error = ''
+        self._stopped = False
         self._row, self._row_next = row, self._row
         self._last, self._last_time = None, time_ns
         self._ticks += 1
@@ -679,6 +683,7 @@ class CraneSimNode(Node):
     def _on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
         with self._lock:
             self._paused = bool(request.data)
+            self._stopped = self._stopped and self._paused
             self._schedule.restart()
             state = 'paused' if self._paused else 'running'
             response.message = f'{state} at t = {self._sim.time_ns * 1e-9:.9f} s'
@@ -686,6 +691,54 @@ class CraneSimNode(Node):
             self._loop.wake()
         response.success = True
         return response
+
+    # The simulator standard (sim_interfaces.py) ------------------------------------------
+
+    @property
+    def frame_id(self) -> str:
+        """Return the world frame."""
+        return self._frame_id
+
+    def play_state(self) -> str:
+        """Return 'stopped' (paused since a reset), 'paused' (or lockstep) or 'playing'."""
+        with self._lock:
+            if self._stopped:
+                return 'stopped'
+            return 'paused' if self._paused or self._lockstep else 'playing'
+
+    def set_play_state(self, state: str) -> str | None:
+        """Play, pause or stop (reset, then pause); return why not, None when done."""
+        if state == 'playing' and self._lockstep:
+            return 'lockstep: the node advances only when stepped (parameter lockstep is read-only)'
+        with self._lock:
+            if state == 'stopped':
+                self._reset(Trigger.Response())
+            self._paused = state != 'playing'
+            self._stopped = state == 'stopped'
+            self._schedule.restart()
+        if self._loop is not None:
+            self._loop.wake()
+        return None
+
+    def step_paused(self, n: int) -> str | None:
+        """Run n ticks of a paused simulation (or one in lockstep), published; return why not, None when done."""
+        with self._lock:
+            if not (self._paused or self._lockstep or self._stopped):
+                return f'the simulation is playing (t = {self._sim.time_ns * 1e-9:.9f} s): pause it first'
+            for done in range(n):
+                if not self._tick():
+                    return f'tick {done + 1} of {n}: {self._error or "failed"}'
+        return None
+
+    def reset_run(self) -> None:
+        """Back to t = 0, as ~/reset; playing or paused as before."""
+        with self._lock:
+            self._reset(Trigger.Response())
+
+    def entity_snapshot(self) -> Snapshot | None:
+        """Return the snapshot of the last good tick (the start's before any), None if none is good."""
+        with self._lock:
+            return self._last_snapshot()
 
     # Diagnostics -------------------------------------------------------------------------
 

@@ -1,7 +1,7 @@
 """The node's TF broadcaster: /tf each tick (or at tf_rate_hz of sim time) and /tf_static once.
 
 tf2_msgs is part of every ROS install but not of the PyPI wheels; without it the node publishes
-no TF and says so once at start (dev/build_tf2_msgs builds the package from wheels). The frames
+no TF and says so once at start (dev/build_msgs builds the package from wheels). The frames
 and their transforms are frames.py's; the bytes are packed by cdr.TfEncoder.
 """
 

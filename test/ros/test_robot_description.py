@@ -31,12 +31,12 @@ def limits(text: str) -> dict[str, tuple[float, float]]:
 
 
 def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_crane_out(
-    tmp_path: Path, ros_domain_id: int, tf2_msgs_env: dict[str, str],
+    tmp_path: Path, ros_domain_id: int, msgs_env: dict[str, str],
 ) -> None:
     """A subscriber that comes after the node's start gets the URDF (transient local); a new luff limit
     sends one with it; with publish_boom_tip_tf false /tf carries the load alone, so that a
     robot_state_publisher fed with this URDF gives the crane's frames and no frame has two parents."""
-    node = Process(ros_args({'publish_boom_tip_tf': False, 'boom_tip_frame_id': 'crane/boom_tip'}), env=tf2_msgs_env)
+    node = Process(ros_args({'publish_boom_tip_tf': False, 'boom_tip_frame_id': 'crane/boom_tip'}), env=msgs_env)
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)
@@ -51,7 +51,7 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
             bag = tmp_path / 'tf'
             recorder = subprocess.Popen(
                 [sys.executable, '-m', 'crane_wind_sim', 'record', '/tf', '-o', str(bag)], cwd=ROOT,
-                env={**os.environ, **tf2_msgs_env}, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                env={**os.environ, **msgs_env}, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
                 stderr=subprocess.PIPE, text=True,
             )
             try:

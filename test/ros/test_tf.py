@@ -76,10 +76,10 @@ def _run_and_record(tmp_path: Path, domain_id: int, env: dict[str, str], params:
 @pytest.mark.slow
 @pytest.mark.parametrize('rate_hz', [0.0, 25.0], ids=['every-tick', '25Hz'])
 def test_tf_matches_pose_and_boom_tip_over_dds(
-    tmp_path: Path, ros_domain_id: int, tf2_msgs_env: dict[str, str], rate_hz: float
+    tmp_path: Path, ros_domain_id: int, msgs_env: dict[str, str], rate_hz: float
 ) -> None:
     """/tf carries load/pose and crane/boom_tip exactly; /tf_static the hook, 3 m of rope below the tip."""
-    got = _run_and_record(tmp_path, ros_domain_id, tf2_msgs_env, {'tf_rate_hz': rate_hz})
+    got = _run_and_record(tmp_path, ros_domain_id, msgs_env, {'tf_rate_hz': rate_hz})
     poses = {_stamp(m.header): m.pose for m in got['/load/pose']}
     tips = {_stamp(m.header): m.point for m in got['/crane/boom_tip']}
     slews = {_stamp(m.header): m.position[0] for m in got['/joint_states']}
@@ -137,9 +137,9 @@ def test_without_tf2_msgs_the_node_says_so_once_and_publishes_no_tf(ros_domain_i
 
 
 @pytest.mark.slow
-def test_publish_tf_false_turns_tf_off(ros_domain_id: int, tf2_msgs_env: dict[str, str]) -> None:
+def test_publish_tf_false_turns_tf_off(ros_domain_id: int, msgs_env: dict[str, str]) -> None:
     """publish_tf:=false with tf2_msgs installed: no /tf or /tf_static publisher, and no complaint."""
-    node = Process(ros_args({'publish_tf': False}), env=tf2_msgs_env)
+    node = Process(ros_args({'publish_tf': False}), env=msgs_env)
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)

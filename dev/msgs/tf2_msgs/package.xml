@@ -6,7 +6,7 @@
   <description>
     tf2_msgs/msg/TFMessage alone, with the name and definition of ROS 2 Jazzy's tf2_msgs (so the
     same type and type hash), for machines with ROS from PyPI wheels, where tf2_msgs is missing.
-    Built by dev/build_tf2_msgs; a full ROS install has the real package.
+    Built by dev/build_msgs; a full ROS install has the real package.
   </description>
   <maintainer email="crane_wind_sim@example.com">crane_wind_sim maintainers</maintainer>
   <license>BSD-3-Clause</license>

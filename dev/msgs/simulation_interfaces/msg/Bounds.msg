@@ -1,0 +1,8 @@
+# A region: empty, a box, a convex hull or a sphere, by its points.
+uint8 TYPE_EMPTY = 0
+uint8 TYPE_BOX = 1
+uint8 TYPE_CONVEX_HULL = 2
+uint8 TYPE_SPHERE = 3
+uint8 type
+
+geometry_msgs/Vector3[] points
