@@ -166,6 +166,11 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               '(docs/safety.md).'),
     ParamSpec('safety.load_chart.rated_loads', 'double_array', list(safety.EXAMPLE_CHART_LOADS),
               'Load chart: the rated load at each radius, kg, linear between them (0 beyond the last).'),
+    ParamSpec('trajectory.position_gain', 'double', 1.0,
+              'Position feedback of the trajectory follower (~/joint_trajectory, follow_joint_trajectory): '
+              'velocity command = setpoint velocity + gain x position error, 1/s.', low=0.0, high=1.0e3),
+    ParamSpec('trajectory.stopped_velocity_tolerance', 'double', 0.01,
+              'Speed under which a joint counts as stopped at a trajectory goal, rad/s or m/s.', low=0.0, high=1.0e3),
     ParamSpec('commands.timeout', 'double', _D.inputs.command_timeout,
               'Sim-time age after which a velocity command falls to zero (dead man), s (0 = never).',
               low=0.0, high=1.0e6),

@@ -215,7 +215,7 @@ def compiled_core() -> None:
 
 @pytest.fixture(scope='session')
 def msgs_env() -> dict[str, str]:
-    """Build dev/msgs/ (tf2_msgs, simulation_interfaces) from the ROS wheels once (dev/build_msgs,
+    """Build dev/msgs/ (tf2_msgs, simulation_interfaces, control_msgs) from the ROS wheels once (dev/build_msgs,
     cached); return the env that finds them.
 
     The environment puts the package on PYTHONPATH and its libraries on LD_LIBRARY_PATH, for

@@ -54,7 +54,9 @@ from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
 from .. import cdr, config, interface, markers, urdf
+from ..control import trajectory as tr
 from ..core import (
+    JOINT_NAMES,
     Applied,
     DivergenceError,
     InputError,
@@ -66,7 +68,7 @@ from ..core import (
 )
 from ..core.simulation import MIN_TIP_HEIGHT, SNAPSHOT_SIZE, snapshot_of_row
 from ..core.wind import GustMeter
-from . import convert, diagnostics, parameters, sim_interfaces, tf, wind
+from . import convert, diagnostics, parameters, sim_interfaces, tf, trajectories, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
 from .schedule import Schedule, percentiles
@@ -196,6 +198,7 @@ class CraneSimNode(Node):
         self._tip_gust = GustMeter()
         self._tip_speed: float | None = None
         self._counters = {key: TopicCounter(t.name) for key, t in interface.INPUTS.items()}
+        self._counters['joint_trajectory'] = TopicCounter(trajectories.TOPIC)
         for i, a in enumerate(self._anemometers):
             key = f'anemometer:{i}'
             self._source[key] = i + 1
@@ -233,6 +236,10 @@ class CraneSimNode(Node):
         self._tf = tf.broadcaster(self, values, self._sim.params.load.hook_offset)  # type: ignore[arg-type]  # set by LoadParams
         self._publish_description()
         self._standard = sim_interfaces.offer(self, self.get_logger().info)
+        self._follower = tr.Follower(gain=values['trajectory.position_gain'],
+                                     stopped_velocity=values['trajectory.stopped_velocity_tolerance'])
+        self._trajectory_number = 0
+        self._follow_server = trajectories.offer(self, self.get_logger().info)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.add_post_set_parameters_callback(self._on_parameters_set)
 
@@ -268,6 +275,7 @@ class CraneSimNode(Node):
             self._subscribe(key, topic.name, topic.msgtype, _qos(topic.qos))
         for i, a in enumerate(self._anemometers):
             self._subscribe(f'anemometer:{i}', a.topic, wind.WIND_TYPES[a.kind], _qos('sensor'))
+        self._subscribe('joint_trajectory', trajectories.TOPIC, 'trajectory_msgs/msg/JointTrajectory', _qos('command'))
         self._publishers_by_key = {
             key: self.create_publisher(
                 convert.message_class(topic.msgtype), topic.name, _qos(topic.qos),
@@ -373,6 +381,9 @@ class CraneSimNode(Node):
         self._log(f'{key}:bad', f'{counter.topic}: bad message ignored: {text}')
 
     def _apply(self, key: str, msg: Any) -> None:
+        if key == 'joint_trajectory':
+            self._take_trajectory(msg)
+            return
         try:
             if key in self._kind:
                 self._apply_wind(key, msg)
@@ -390,6 +401,70 @@ class CraneSimNode(Node):
             with self._inbox:
                 counter.clamp(text)
             self._log(f'{key}:clamped', f'{counter.topic}: {text}')
+
+    def _take_trajectory(self, msg: Any) -> None:
+        stamp = msg.header.stamp
+        try:
+            self._start_trajectory(list(msg.joint_names), trajectories.points_of(msg),
+                                   stamp_ns=stamp.sec * 1_000_000_000 + stamp.nanosec)
+        except tr.Refused as exc:
+            self._bad('joint_trajectory', str(exc))
+
+    def _start_trajectory(self, names: list[str], points: list[tr.Point], *, stamp_ns: int,
+                          path: dict[int, tr.Tolerance] | None = None, goal: dict[int, tr.Tolerance] | None = None,
+                          goal_time_ns: int = 0) -> int:
+        """Check and start a trajectory (the lock held); return its number."""
+        snap = self._last_snapshot() or self._sim.snapshot()
+        trajectory = tr.Trajectory.make(names, points, start_ns=stamp_ns, now_ns=self._sim.time_ns,
+                                        limits=self._sim.params.crane.limits, positions=snap.joint_positions,
+                                        velocities=snap.joint_velocities)
+        self._follower.start(trajectory, path=path, goal=goal, goal_time_ns=goal_time_ns)
+        self._trajectory_number += 1
+        if self._follow_server is not None:
+            self._follow_server.ticked()  # a goal it preempted ends now
+        return self._trajectory_number
+
+    def _follow(self) -> None:
+        """Command the joints of the trajectory being followed, before the tick."""
+        snap = self._last_snapshot() or self._sim.snapshot()
+        for j, mode, value in self._follower.command(self._sim.time_ns, snap.joint_positions, snap.joint_velocities):
+            name = JOINT_NAMES[j]
+            if mode == 'velocity':
+                self._sim.command_velocity(name, value)
+            else:
+                self._sim.command_position(name, value)
+        if not self._follower.running:  # its last commands (targets) given: they hold by themselves
+            self._follower.trajectory = None
+        if self._follow_server is not None:
+            self._follow_server.ticked()
+
+    # Trajectories (trajectories.py) -------------------------------------------------------
+
+    def follow(self, names: list[str], points: list[tr.Point], *, stamp_ns: int,
+               path: dict[int, tr.Tolerance] | None = None, goal: dict[int, tr.Tolerance] | None = None,
+               goal_time_ns: int = 0) -> int:
+        """Start following a trajectory; return its number.
+
+        Raises:
+            tr.Refused: It cannot be followed (the code and text say why).
+        """
+        with self._lock:
+            return self._start_trajectory(names, points, stamp_ns=stamp_ns, path=path, goal=goal,
+                                          goal_time_ns=goal_time_ns)
+
+    def trajectory_status(self, number: int) -> tuple[tuple[int, str] | None, tr.Sample | None]:
+        """Return (outcome, last sample) of trajectory number; preempted if another one came since."""
+        with self._lock:
+            if number != self._trajectory_number:
+                return (tr.INVALID_GOAL, tr.PREEMPTED), None
+            return self._follower.outcome, self._follower.last
+
+    def cancel_trajectory(self, number: int) -> None:
+        """Cancel trajectory number if it is the one followed; its joints hold."""
+        with self._lock:
+            if number == self._trajectory_number and self._follower.running:
+                snap = self._last_snapshot() or self._sim.snapshot()
+                self._follower.cancel(snap.joint_positions)
 
     def _apply_wind(self, key: str, msg: Any) -> None:
         p = self._sim.params
@@ -486,6 +561,8 @@ class CraneSimNode(Node):
             self._tip_speed = tip_speed
         if self._diverged:
             return False
+        if self._follower.trajectory is not None:
+            self._follow()
         applied = self._sim.applied()
         if applied is not self._announced or self._values is not self._announced_values:
             self._announce(applied)
