@@ -77,6 +77,11 @@ def _joint_specs() -> list[ParamSpec]:
                 f'joints.{name}.max_acceleration', 'double', lim.max_acceleration,
                 f'{name} acceleration limit, {u}/s^2 (ramp time = speed / this).', low=0.0,
             ),
+            ParamSpec(f'joy.{name}.axis', 'integer', -1,
+                      f'The joystick axis (sensor_msgs/Joy on joy) that moves {name}; -1: none.', low=-1, high=1000),
+            ParamSpec(f'joy.{name}.scale', 'double', lim.max_velocity,
+                      f'{name} velocity at full joystick deflection, {u}/s (negative: reversed).',
+                      low=-1.0e6, high=1.0e6),
             ParamSpec(
                 f'joints.{name}.command_interface', 'string', 'velocity',
                 f"How ros2_control commands {name}: its <ros2_control> command interface, by which "
@@ -166,6 +171,10 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               '(docs/safety.md).'),
     ParamSpec('safety.load_chart.rated_loads', 'double_array', list(safety.EXAMPLE_CHART_LOADS),
               'Load chart: the rated load at each radius, kg, linear between them (0 beyond the last).'),
+    ParamSpec('joy.enable_button', 'integer', 0,
+              "The joystick's dead-man button: its axes act while it is held; -1: always.", low=-1, high=1000),
+    ParamSpec('joy.deadzone', 'double', 0.05, 'Joystick deflection under which an axis counts as 0.',
+              low=0.0, high=1.0),
     ParamSpec('trajectory.position_gain', 'double', 1.0,
               'Position feedback of the trajectory follower (~/joint_trajectory, follow_joint_trajectory): '
               'velocity command = setpoint velocity + gain x position error, 1/s.', low=0.0, high=1.0e3),

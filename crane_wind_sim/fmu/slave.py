@@ -25,7 +25,7 @@ from .build import PARAMETER_FILE
 
 NODE_ONLY = (
     'frame_id', 'load_frame_id', 'publish_clock', 'real_time_factor', 'lockstep', 'steps_per_call',
-    'diagnostics_rate_hz', 'command_interface', 'markers.', 'safety.', 'anemometers.', 'trajectory.',
+    'diagnostics_rate_hz', 'command_interface', 'markers.', 'safety.', 'anemometers.', 'trajectory.', 'joy.',
 )
 """Parameters of the node that mean nothing to the FMU (not exposed)."""
 NODE_ONLY_SUFFIXES = ('.command_interface',)

@@ -55,6 +55,7 @@ from std_srvs.srv import SetBool, Trigger
 
 from .. import cdr, config, interface, markers, urdf
 from ..control import trajectory as tr
+from ..control.joy import JoyMap, Joystick
 from ..core import (
     JOINT_NAMES,
     Applied,
@@ -95,6 +96,8 @@ STOP_POLL_S = 0.5
 """Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
 
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+JOY_TOPIC = 'joy'
+"""An operator's joystick (sensor_msgs/Joy, as joy_node publishes it), mapped by joy.* parameters."""
 _DESCRIPTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """robot_description's QoS, as robot_state_publisher's: a late subscriber gets the last URDF."""
@@ -199,6 +202,8 @@ class CraneSimNode(Node):
         self._tip_speed: float | None = None
         self._counters = {key: TopicCounter(t.name) for key, t in interface.INPUTS.items()}
         self._counters['joint_trajectory'] = TopicCounter(trajectories.TOPIC)
+        self._counters['joy'] = TopicCounter(JOY_TOPIC)
+        self._joystick = Joystick(JoyMap.from_values(values))
         for i, a in enumerate(self._anemometers):
             key = f'anemometer:{i}'
             self._source[key] = i + 1
@@ -276,6 +281,7 @@ class CraneSimNode(Node):
         for i, a in enumerate(self._anemometers):
             self._subscribe(f'anemometer:{i}', a.topic, wind.WIND_TYPES[a.kind], _qos('sensor'))
         self._subscribe('joint_trajectory', trajectories.TOPIC, 'trajectory_msgs/msg/JointTrajectory', _qos('command'))
+        self._subscribe('joy', JOY_TOPIC, 'sensor_msgs/msg/Joy', _qos('sensor'))
         self._publishers_by_key = {
             key: self.create_publisher(
                 convert.message_class(topic.msgtype), topic.name, _qos(topic.qos),
@@ -384,6 +390,9 @@ class CraneSimNode(Node):
         if key == 'joint_trajectory':
             self._take_trajectory(msg)
             return
+        if key == 'joy':
+            self._take_joy(msg)
+            return
         try:
             if key in self._kind:
                 self._apply_wind(key, msg)
@@ -401,6 +410,22 @@ class CraneSimNode(Node):
             with self._inbox:
                 counter.clamp(text)
             self._log(f'{key}:clamped', f'{counter.topic}: {text}')
+
+    def _take_joy(self, msg: Any) -> None:
+        """Joystick axes to velocity commands (control/joy.py), while its dead-man is held."""
+        try:
+            commands = self._joystick.commands(list(msg.axes), list(msg.buttons))
+        except InputError as exc:
+            self._bad('joy', str(exc))
+            return
+        counter = self._counters['joy']
+        for name, velocity in commands:
+            got = self._sim.command_velocity(name, velocity)
+            if got != velocity:
+                text = f'{name} velocity command {velocity:.6g} clamped to {got:.6g}'
+                with self._inbox:
+                    counter.clamp(text)
+                self._log('joy:clamped', f'{counter.topic}: {text}')
 
     def _take_trajectory(self, msg: Any) -> None:
         stamp = msg.header.stamp
@@ -527,6 +552,9 @@ class CraneSimNode(Node):
         if rtf != self._rtf:
             self._rtf = rtf
             self._schedule.restart(self._period_ns())
+        self._joystick.map = JoyMap.from_values(self._values)
+        self._follower.gain = self._values['trajectory.position_gain']
+        self._follower.stopped_velocity = self._values['trajectory.stopped_velocity_tolerance']
 
     def _period_ns(self) -> float:
         """Return the tick timer's period, ns (0: as fast as possible)."""
