@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -15,13 +17,19 @@ from urdf_parser_py.urdf import URDF
 
 from crane_wind_sim import interface
 from crane_wind_sim.bag import read_messages
+from crane_wind_sim.core import JOINT_NAMES
 
+from ..urdf_kinematics import forward
 from .support import ROOT, Process, probing, ros_args
 
 T = interface.TYPESTORE.types
 STARTUP_S = 60.0
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """robot_state_publisher's and the controller manager's subscription to robot_description."""
+
+
+def _stamp(msg: object) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # type: ignore[attr-defined]
 
 
 def limits(text: str) -> dict[str, tuple[float, float]]:
@@ -46,6 +54,29 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
             first = interface.deserialize(described[0], 'std_msgs/msg/String').data
             assert limits(first)['luff'] == (0.0, 1.4)
             assert 'crane/turret' in first
+
+            # The URDF received gives the node's own boom tip at the joint states of its ticks.
+            states = h.listen('/joint_states', 'sensor_msgs/msg/JointState')
+            tips = h.listen('/crane/boom_tip', 'geometry_msgs/msg/PointStamped')
+            h.publish('/joint_commands', T['sensor_msgs/msg/JointState'](
+                header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
+                name=list(JOINT_NAMES), position=np.full(4, math.nan), velocity=np.array([0.3, 0.2, 0.05, 0.3]),
+                effort=np.zeros(0)))
+            h.until(lambda: len(states) >= 60 and len(tips) >= 60, what='60 ticks of joint states and tips')
+            robot = URDF.from_xml_string(first.encode())
+            joints = {_stamp(m): dict(zip(m.name, m.position)) for m in h.messages('/joint_states',
+                                                                                  'sensor_msgs/msg/JointState')}
+            compared = 0
+            for tip in h.messages('/crane/boom_tip', 'geometry_msgs/msg/PointStamped'):
+                q = joints.get(_stamp(tip))
+                if q is None:
+                    continue
+                pos, _ = forward(robot, 'crane/boom_tip', q)
+                np.testing.assert_allclose(pos, (tip.point.x, tip.point.y, tip.point.z), rtol=0.0, atol=1e-9)
+                compared += 1
+            assert compared >= 50
+            moved = [q['slew'] for q in joints.values()]
+            assert max(moved) - min(moved) > 0.01  # along a motion of every joint, not one state
 
             # /tf through a recorder that has tf2_msgs (this process has not, as a pip install).
             bag = tmp_path / 'tf'
