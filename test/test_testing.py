@@ -117,9 +117,9 @@ def test_sim_time_with_the_installed_executable(crane_sim_factory, installed_nod
         return wind_x() == speed
 
     sim.wait_for(lambda: wind_shows(12.0), timeout=60.0, what='the wind at the load')
-    start = sim.time
+    start = sim.time_ns
     sim.run_for(1.0)
-    assert sim.time >= start + 1.0
+    assert sim.time_ns >= start + S  # in ns: 0.14 + 1.0 > 1.14 in floating point
     sim.feed([(sim.time_ns + S // 2, 'wind/speed', interface.TYPESTORE.types['std_msgs/msg/Float64'](data=3.0))])
     sim.wait_for(lambda: wind_x() == 3.0, what='the fed wind at its sim time')
 
