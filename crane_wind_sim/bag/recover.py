@@ -154,6 +154,8 @@ def _scan_mcap(path: Path, data: Any) -> Iterator[_Topic | tuple[str, int, bytes
                     if sid not in schemas:
                         msg = f'{path}: channel {topic!r} names unknown schema {sid}'
                         raise BagError(msg)
+                    if channels.get(cid) == topic:
+                        continue  # MCAP allows a channel record again (in a later chunk): the same channel
                     channels[cid] = topic
                     yield _Topic(topic, schemas[sid], pairs.get('offered_qos_profiles', ''))
                 elif op == _MESSAGE:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import struct
 import subprocess
 import sys
 import textwrap
@@ -171,3 +172,28 @@ def test_discovered_history_is_accepted() -> None:
     assert (profile.history.name, profile.depth, profile.reliability.name) == ('UNKNOWN', 0, 'BEST_EFFORT')
     with pytest.raises(BagError, match="durability 'unknown' is not one of"):
         qos_profile(durability='unknown')
+
+
+def _record(op: int, content: bytes) -> bytes:
+    return struct.pack('<BQ', op, len(content)) + content
+
+
+def _text(value: str) -> bytes:
+    return struct.pack('<I', len(value.encode())) + value.encode()
+
+
+def test_recover_takes_a_channel_record_met_again_once(tmp_path: Path) -> None:
+    """MCAP allows a channel's record again (a later chunk repeats it): recovery adds the topic once
+    and keeps the messages on both sides of the repeat (a disk that filled mid-chunk left one)."""
+    from crane_wind_sim.bag.recover import _MCAP_MAGIC, _scan_mcap, _Topic
+
+    schema = _record(0x03, struct.pack('<H', 1) + _text(FLOAT64) + _text('ros2msg') + _text('float64 data'))
+    channel = _record(0x04, struct.pack('<HH', 1, 1) + _text('/wind/speed') + _text('cdr') + struct.pack('<I', 0))
+
+    def message(t: int) -> bytes:
+        return _record(0x05, struct.pack('<HIQQ', 1, t, t, t) + b'\x00\x01\x00\x00' + struct.pack('<d', float(t)))
+
+    data = _MCAP_MAGIC + schema + channel + message(1) + channel + message(2)
+    records = list(_scan_mcap(tmp_path / 'x.mcap', data))
+    assert [r for r in records if isinstance(r, _Topic)] == [_Topic('/wind/speed', FLOAT64, '')]
+    assert [r[1] for r in records if not isinstance(r, _Topic)] == [1, 2]
