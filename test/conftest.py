@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import os
 import signal
 import subprocess
@@ -14,42 +13,26 @@ from pathlib import Path
 
 import pytest
 
-from crane_wind_sim.ros.launch import DOMAIN_IDS_ENV, domain_ids
+from crane_wind_sim.ros.launch import isolated_domain
 
 # Set before any test imports rclpy, so no DDS participant of the suite leaves this machine.
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
 # CRANE_SIM_DOMAIN_IDS=FIRST-LAST moves the suite to other ids, so that two runs on one machine
 # (two checkouts, or a run beside the demo) do not cross-talk.
-DOMAIN_IDS = domain_ids() if os.environ.get(DOMAIN_IDS_ENV) else range(1, 101)
-_handed_out = itertools.count()
-
-
-def unique_domain_id() -> int:
-    """Return a ROS_DOMAIN_ID in 1..100 that no other test of this session is using.
-
-    Each pytest-xdist worker draws from its own block of ids; within a block ids go round
-    robin, so an id is reused only after the block's size of tests ran on that worker.
-
-    Returns:
-        The domain id.
-
-    """
-    worker = os.environ.get('PYTEST_XDIST_WORKER', 'gw0').removeprefix('gw')
-    index = int(worker) if worker.isdigit() else 0
-    workers = max(1, int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
-    block = max(1, len(DOMAIN_IDS) // workers)
-    offset = (index * block + next(_handed_out) % block) % len(DOMAIN_IDS)
-    return DOMAIN_IDS[offset]
 
 
 @pytest.fixture(autouse=True)
-def ros_domain_id(monkeypatch: pytest.MonkeyPatch) -> int:
-    """Give every test its own ROS_DOMAIN_ID and localhost-only discovery in os.environ."""
-    domain_id = unique_domain_id()
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain_id))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    return domain_id
+def ros_domain_id() -> Iterator[int]:
+    """Give every test a ROS_DOMAIN_ID no one else on the machine holds, and localhost-only discovery.
+
+    The ids are held as the kit and the demo hold theirs (crane_wind_sim.ros.launch.isolated_domain,
+    a lock per id): a simulator that a test starts with the kit, on another worker or inside the
+    test, never lands on a domain a test is using (ids handed out per worker without the lock
+    did, and a test heard another's robot_description).
+    """
+    with isolated_domain() as domain_id:
+        yield domain_id
 
 
 # Every process the suite starts inherits these marks in its environment, so that one still alive
