@@ -376,12 +376,13 @@ def apply_input(
             if not math.isfinite(value):
                 text = f'~/commands {name} {command_interface} is not finite: {value!r}'
                 raise InputError(text)
-        return [w for name, value in zip(JOINT_NAMES, data) for w in _command(sim, name, command_interface, value)]
+        return [w for name, value in zip(JOINT_NAMES, data) for w in command_joint(sim, name, command_interface, value)]
     text = f'unknown input {key!r}'
     raise InputError(text)
 
 
-def _command(sim: Simulation, name: str, mode: str, value: float) -> list[str]:
+def command_joint(sim: Simulation, name: str, mode: str, value: float) -> list[str]:
+    """Command a joint ('velocity' or 'position'); return the warning if it was clamped to its limits."""
     if mode == 'velocity':
         got = sim.command_velocity(name, value)
     else:
@@ -440,7 +441,7 @@ def _apply_joint_state(sim: Simulation, msg: Any, interfaces: Mapping[str, str] 
         raise InputError(text)
     pos, vel = _unpacked(names, pos, vel, interfaces if interfaces is not None else command_interfaces({}))
     if not pos and vel and all(map(math.isfinite, vel)):  # velocities only, all given: what a controller sends
-        return [w for name, v in zip(names, vel) for w in _command(sim, name, 'velocity', v)]
+        return [w for name, v in zip(names, vel) for w in command_joint(sim, name, 'velocity', v)]
     plan: list[tuple[str, str, float]] = []
     for i, name in enumerate(names):
         p = pos[i] if pos else math.nan
@@ -458,4 +459,4 @@ def _apply_joint_state(sim: Simulation, msg: Any, interfaces: Mapping[str, str] 
     if not plan:  # ros2_control sends NaN for the joints no active controller claims
         text = f'joint_commands {", ".join(names)}: neither a finite position nor a finite velocity'
         raise InputError(text)
-    return [w for name, mode, value in plan for w in _command(sim, name, mode, value)]
+    return [w for name, mode, value in plan for w in command_joint(sim, name, mode, value)]

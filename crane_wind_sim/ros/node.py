@@ -405,6 +405,10 @@ class CraneSimNode(Node):
         except InputError as exc:
             self._bad(key, str(exc))
             return
+        self._clamped(key, warnings)
+
+    def _clamped(self, key: str, warnings: list[str]) -> None:
+        """Count and log (at most once a second) the commands of a topic clamped to the limits."""
         counter = self._counters[key]
         for text in warnings:
             with self._inbox:
@@ -418,14 +422,8 @@ class CraneSimNode(Node):
         except InputError as exc:
             self._bad('joy', str(exc))
             return
-        counter = self._counters['joy']
-        for name, velocity in commands:
-            got = self._sim.command_velocity(name, velocity)
-            if got != velocity:
-                text = f'{name} velocity command {velocity:.6g} clamped to {got:.6g}'
-                with self._inbox:
-                    counter.clamp(text)
-                self._log('joy:clamped', f'{counter.topic}: {text}')
+        self._clamped('joy', [w for name, velocity in commands
+                              for w in interface.command_joint(self._sim, name, 'velocity', velocity)])
 
     def _take_trajectory(self, msg: Any) -> None:
         stamp = msg.header.stamp

@@ -9,12 +9,9 @@ on a playing node (not lockstep); ``run`` pauses, steps and plays a run for a re
 
 from __future__ import annotations
 
-import json
 import sys
-import time
 from typing import Any
 
-import rclpy
 from nav_msgs.msg import Odometry
 from rclpy.action import ActionClient
 from rclpy.node import Node
@@ -31,6 +28,9 @@ from simulation_interfaces.srv import (
     SetSimulationState,
     StepSimulation,
 )
+
+from .subprocess_client import run as run_client
+from .subprocess_client import until
 
 TIMEOUT_S = 30.0
 
@@ -58,12 +58,7 @@ class Client:
 
     def until(self, condition: Any, what: str) -> None:
         """Spin until condition() holds; exit 3 naming what was missing after TIMEOUT_S."""
-        deadline = time.monotonic() + TIMEOUT_S
-        while not condition():
-            if time.monotonic() > deadline:
-                print(json.dumps({'timeout': what}))
-                sys.exit(3)
-            rclpy.spin_once(self.node, timeout_sec=0.01)
+        until(self.node, condition, what, TIMEOUT_S)
 
     def call(self, kind: Any, name: str, **fields: Any) -> Any:
         """Call the service /name with a request of these fields; return the response."""
@@ -202,15 +197,7 @@ def _filter(text: str) -> Any:
 
 def main() -> int:
     """Run the scenario named on the command line; print its answers as JSON."""
-    rclpy.init()
-    client = Client()
-    try:
-        out = {'calls': calls, 'run': run}[sys.argv[1]](client)
-    finally:
-        client.node.destroy_node()
-        rclpy.shutdown()
-    print(json.dumps(out))
-    return 0
+    return run_client(Client, {'calls': calls, 'run': run}[sys.argv[1]])
 
 
 if __name__ == '__main__':

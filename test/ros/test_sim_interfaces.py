@@ -18,6 +18,7 @@ from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.core import Simulation
 from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.ros.sim_interfaces import MISSING
+from crane_wind_sim.ros.trajectories import MISSING as TRAJECTORY_MISSING
 from crane_wind_sim.testing import crane_simulator
 from crane_wind_sim.testing.simulator import DEFAULT_PARAMS
 
@@ -136,15 +137,20 @@ def test_a_run_through_steps_pauses_and_plays_replays_exactly(tmp_path: Path, mo
     assert position.samples > 75 and position.max <= 1e-9, text
 
 
-def test_without_the_package_the_node_says_so_once(ros_domain_id: int) -> None:
-    """No simulation_interfaces (a pip install): one line at start, no services, the node runs."""
+def test_without_the_built_packages_the_node_says_so_once_each(ros_domain_id: int) -> None:
+    """No simulation_interfaces and no control_msgs (a pip install): a line each at start, none of
+    their services or actions; the node runs, and ~/joint_trajectory (trajectory_msgs) is there."""
     node = Process(ros_args({}))
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=60.0)
             h.until(lambda: len(pose) >= 10, timeout=60.0, what='the node to tick')
-            assert not [n for n, _ in h.probe.get_service_names_and_types() if n.endswith('simulation_state')]
+            h.until(lambda: h.probe.count_subscribers('/crane_wind_sim/joint_trajectory') > 0,
+                    what='the ~/joint_trajectory subscription')
+            services = [n for n, _ in h.probe.get_service_names_and_types()]
+            assert not [n for n in services if n.endswith('simulation_state') or 'follow_joint_trajectory' in n]
     finally:
         code, _, err = node.stop()
     assert code == 0, err
     assert err.count(MISSING) == 1, err
+    assert err.count(TRAJECTORY_MISSING) == 1, err

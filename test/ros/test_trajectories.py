@@ -1,5 +1,6 @@
 """FollowJointTrajectory and ~/joint_trajectory over DDS: a planner in a subprocess that has control_msgs
-(trajectory_client.py) drives the node's executable; the run, recorded, replays exactly."""
+(trajectory_client.py) drives the node's executable; the run, recorded, replays exactly. Without
+control_msgs: test_sim_interfaces.py's test of the node without the built packages."""
 
 from __future__ import annotations
 
@@ -12,11 +13,10 @@ from pathlib import Path
 import pytest
 
 from crane_wind_sim.bag.validate import format_report, validate
-from crane_wind_sim.ros.trajectories import MISSING
 from crane_wind_sim.testing import crane_simulator
 
 from . import trajectory_plan as planner
-from .support import ROOT, Process, probing, ros_args
+from .support import ROOT
 
 SUCCEEDED, ABORTED = 4, 6
 """action_msgs/GoalStatus."""
@@ -57,20 +57,3 @@ def test_a_planner_drives_the_node_through_the_action_and_the_topic(
     assert report.time_base == 'applied' and report.reproduced and report.passed, text
     position = next(q for q in report.quantities if q.name == 'position')
     assert position.samples > 900 and position.max <= 1e-9, text
-
-
-def test_without_control_msgs_the_node_says_so_once(ros_domain_id: int) -> None:
-    """No control_msgs (a pip install): one line at start, no action server; the topic is there."""
-    node = Process(ros_args({}))
-    try:
-        with probing(ros_domain_id) as h:
-            pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=60.0)
-            h.until(lambda: len(pose) >= 10, timeout=60.0, what='the node to tick')
-            h.until(lambda: h.probe.count_subscribers('/crane_wind_sim/joint_trajectory') > 0,
-                    what='the ~/joint_trajectory subscription')
-            services = [n for n, _ in h.probe.get_service_names_and_types()]
-            assert not [n for n in services if 'follow_joint_trajectory' in n]
-    finally:
-        code, _, err = node.stop()
-    assert code == 0, err
-    assert err.count(MISSING) == 1, err

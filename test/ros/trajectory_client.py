@@ -7,12 +7,8 @@ Prints one JSON object with what the calls answered; test_trajectories.py assert
 
 from __future__ import annotations
 
-import json
-import sys
-import time
 from typing import Any
 
-import rclpy
 from builtin_interfaces.msg import Duration
 from control_msgs.action import FollowJointTrajectory
 from control_msgs.msg import JointTolerance
@@ -22,6 +18,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from .subprocess_client import run, until
 from .trajectory_plan import GOAL_TOLERANCE, THREE, WINCH_TARGET
 
 TIMEOUT_S = 60.0
@@ -46,12 +43,7 @@ class Client:
 
     def until(self, condition: Any, what: str) -> None:
         """Spin until condition() holds; exit 3 naming what was missing after TIMEOUT_S."""
-        deadline = time.monotonic() + TIMEOUT_S
-        while not condition():
-            if time.monotonic() > deadline:
-                print(json.dumps({'timeout': what}))
-                sys.exit(3)
-            rclpy.spin_once(self.node, timeout_sec=0.01)
+        until(self.node, condition, what, TIMEOUT_S)
 
     def send(self, names: list[str], points: list[tuple[float, list[float], list[float]]], *,
              goal_tolerance: dict[str, float] | None = None, goal_time_s: float = 0.0) -> dict[str, Any]:
@@ -79,25 +71,23 @@ class Client:
         return dict(zip(last.name, (float(x) for x in last.position)))
 
 
+def plan(c: Client) -> dict[str, Any]:
+    """The planner's calls, in turn."""
+    out: dict[str, Any] = {}
+    out['beyond_limits'] = c.send(['luff'], [(2.0, [1.6], [0.0])])
+    out['three_points'] = c.send(['slew', 'luff'], THREE, goal_tolerance=GOAL_TOLERANCE, goal_time_s=3.0)
+    out['after_three'] = c.joints()
+    msg = JointTrajectory(joint_names=['winch'])
+    msg.points = [JointTrajectoryPoint(positions=[WINCH_TARGET], time_from_start=_duration(3.0))]
+    c.trajectory.publish(msg)
+    c.until(lambda: abs(c.joints()['winch'] - WINCH_TARGET) < 1e-6, 'the winch at its target')
+    out['after_topic'] = c.joints()
+    return out
+
+
 def main() -> int:
     """Run the planner's calls; print what came."""
-    rclpy.init()
-    c = Client()
-    out: dict[str, Any] = {}
-    try:
-        out['beyond_limits'] = c.send(['luff'], [(2.0, [1.6], [0.0])])
-        out['three_points'] = c.send(['slew', 'luff'], THREE, goal_tolerance=GOAL_TOLERANCE, goal_time_s=3.0)
-        out['after_three'] = c.joints()
-        msg = JointTrajectory(joint_names=['winch'])
-        msg.points = [JointTrajectoryPoint(positions=[WINCH_TARGET], time_from_start=_duration(3.0))]
-        c.trajectory.publish(msg)
-        c.until(lambda: abs(c.joints()['winch'] - WINCH_TARGET) < 1e-6, 'the winch at its target')
-        out['after_topic'] = c.joints()
-    finally:
-        c.node.destroy_node()
-        rclpy.shutdown()
-    print(json.dumps(out))
-    return 0
+    return run(Client, plan)
 
 
 if __name__ == '__main__':
