@@ -108,7 +108,7 @@ def sweep(tmp: Path) -> dict[str, str]:
     return {'sweep/results.csv': _sha((tmp / 'sweep' / 'results.csv').read_bytes())}
 
 
-def _script(sim, k: int) -> None:  # noqa: ANN001 - a Simulation
+def _script(sim, k: int) -> None:
     """Tick k's inputs: every command kind, stale gaps, wind changes."""
     if k == 0:
         sim.set_wind((6.0, 1.0, 0.0))
@@ -127,7 +127,7 @@ def _script(sim, k: int) -> None:  # noqa: ANN001 - a Simulation
         sim.command_velocity('winch', 0.3)
 
 
-def _params(**changes: object):  # noqa: ANN202
+def _params(**changes: object):
     from crane_wind_sim import config
     from crane_wind_sim.resources import share_path
 
