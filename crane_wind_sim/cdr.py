@@ -26,21 +26,7 @@ import numpy as np
 
 from .core import JOINT_NAMES, Snapshot
 from .core.jit import jit
-from .core.simulation import (
-    S_ANGULAR,
-    S_AREA,
-    S_BODY_VELOCITY,
-    S_BRYANT,
-    S_JOINT_POSITIONS,
-    S_JOINT_VELOCITIES,
-    S_ORIENTATION,
-    S_POSITION,
-    S_ROPE_FORCE,
-    S_TENSION,
-    S_TIP,
-    S_WIND,
-    S_WIND_FORCE,
-)
+from .core.snapshot import columns as field_columns
 from .interface import INPUTS, body_velocity
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -228,7 +214,7 @@ class OutputEncoder:
 
 
     def pack_rows(self, key: str, times_ns: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """Return the CDR bytes of output key for snapshot rows (Simulation.snapshots), one message a row.
+        """Return the CDR bytes of output key for snapshot rows (Simulation.advance), one message a row.
 
         Row k's bytes are encode() of the snapshot of rows[k] at times_ns[k], byte for byte.
         """
@@ -253,28 +239,27 @@ ZERO = -1
 """In ROW_COLUMNS: a number that is always 0.0."""
 HALF_SLEW_SIN, HALF_SLEW_COS = -2, -3
 """In TF_ROW_COLUMNS: sin and cos of half the slew angle (the boom tip frame's yaw, frames.yaw)."""
+_POSITION, _ORIENTATION = field_columns('position'), field_columns('orientation')
+_POSE = (*_POSITION, *_ORIENTATION[1:], _ORIENTATION[0])
 ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {
-    'pose': ((S_POSITION, S_POSITION + 1, S_POSITION + 2,
-              S_ORIENTATION + 1, S_ORIENTATION + 2, S_ORIENTATION + 3, S_ORIENTATION),),
-    'odom': ((S_POSITION, S_POSITION + 1, S_POSITION + 2,
-              S_ORIENTATION + 1, S_ORIENTATION + 2, S_ORIENTATION + 3, S_ORIENTATION),
-             (S_BODY_VELOCITY, S_BODY_VELOCITY + 1, S_BODY_VELOCITY + 2, S_ANGULAR, S_ANGULAR + 1, S_ANGULAR + 2)),
-    'bryant_angles': ((S_BRYANT, S_BRYANT + 1, S_BRYANT + 2),),
-    'tension': ((S_ROPE_FORCE, S_ROPE_FORCE + 1, S_ROPE_FORCE + 2),),
-    'joint_states': (tuple(range(S_JOINT_POSITIONS, S_JOINT_POSITIONS + 4)),
-                     tuple(range(S_JOINT_VELOCITIES, S_JOINT_VELOCITIES + 4)),
-                     (ZERO, ZERO, ZERO, S_TENSION)),
-    'boom_tip': ((S_TIP, S_TIP + 1, S_TIP + 2),),
-    'wind': ((S_WIND, S_WIND + 1, S_WIND + 2),),
-    'wind_force': ((S_WIND_FORCE, S_WIND_FORCE + 1, S_WIND_FORCE + 2),),
-    'effective_area': ((S_AREA,),),
+    'pose': (_POSE,),
+    'odom': (_POSE, (*field_columns('body_velocity'), *field_columns('angular_velocity'))),
+    'bryant_angles': (field_columns('bryant_angles'),),
+    'tension': (field_columns('rope_force'),),
+    'joint_states': (field_columns('joint_positions'), field_columns('joint_velocities'),
+                     (ZERO, ZERO, ZERO, *field_columns('tension'))),
+    'boom_tip': (field_columns('boom_tip'),),
+    'wind': (field_columns('wind'),),
+    'wind_force': (field_columns('wind_force'),),
+    'effective_area': (field_columns('effective_area'),),
 }
-"""Which snapshot-row column (Simulation.snapshots) fills each number of each run of doubles of an output."""
+"""Which snapshot-row column (Simulation.advance) fills each number of each run of doubles of an output."""
 TF_ROW_COLUMNS: tuple[tuple[int, ...], ...] = (
-    (), (S_TIP, S_TIP + 1, S_TIP + 2, ZERO, ZERO, HALF_SLEW_SIN, HALF_SLEW_COS),
+    (), (*field_columns('boom_tip'), ZERO, ZERO, HALF_SLEW_SIN, HALF_SLEW_COS),
     (), ROW_COLUMNS['pose'][0],
 )
 """frames.dynamic_transforms in row columns: per transform its stamp (no column), then its numbers."""
+_SLEW = field_columns('joint_positions')[0]
 
 
 @jit
@@ -289,9 +274,9 @@ def _scatter(row: np.ndarray, sec: int, nanosec: int, f64: np.ndarray, u32: np.n
         if c >= 0:
             f64[moves[0, i]] = row[c]
         elif c == HALF_SLEW_SIN:
-            f64[moves[0, i]] = math.sin(0.5 * row[S_JOINT_POSITIONS])
+            f64[moves[0, i]] = math.sin(0.5 * row[_SLEW])
         else:
-            f64[moves[0, i]] = math.cos(0.5 * row[S_JOINT_POSITIONS])
+            f64[moves[0, i]] = math.cos(0.5 * row[_SLEW])
     for i in range(stamps.size):
         u32[stamps[i]] = sec
         u32[stamps[i] + 1] = nanosec

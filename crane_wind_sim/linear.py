@@ -1,6 +1,6 @@
 """The load's linear model about a hanging equilibrium: (A, B, C, D) for python-control and the like.
 
-The model is the core's own right-hand side (simulation.piece_rhs, the function the integrator
+The model is the core's own right-hand side (kernel.piece_rhs, the function the integrator
 steps), written in minimal coordinates of the rigid rope and differentiated numerically by central
 differences. States (in this order):
 
@@ -33,10 +33,11 @@ from scipy.optimize import root
 
 from .core.crane import boom_tip
 from .core.errors import InputError, ParameterError
+from .core.inputs import joint_index
+from .core.kernel import JOINTS, WIND, piece_args, piece_rhs
 from .core.load import LoadModel
 from .core.params import JOINT_NAMES, SimParams
 from .core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
-from .core.simulation import A_Q, A_QD, A_QDD, A_WIND, joint_index, piece_args, piece_rhs
 from .core.swing import rope_angles, rope_direction
 
 Vec3 = tuple[float, float, float]
@@ -162,10 +163,10 @@ class _Coordinates:
         q, qd, qdd = self.joint_state(x, u)
         y, r, tip, tip_v, tip_a, hook, hook_v = self.full_state(x, q, qd, qdd)
         args = self.args.copy()
-        args[A_Q:A_Q + 4] = q
-        args[A_QD:A_QD + 4] = qd
-        args[A_QDD:A_QDD + 4] = qdd
-        args[A_WIND:A_WIND + 3] = u[len(self.joints):len(self.joints) + 3]
+        args[JOINTS[0]] = q
+        args[JOINTS[1]] = qd
+        args[JOINTS[2]] = qdd
+        args[WIND] = u[len(self.joints):len(self.joints) + 3]
         dy = piece_rhs(0.0, y, args)
         w = x[7:10]
         w_dot = dy[10:13]

@@ -10,7 +10,7 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import Any, NamedTuple
 
 from .core import InputError, Simulation, Snapshot
-from .core.simulation import TickBatch
+from .core.simulation import Ticks
 from .interface import INPUTS, apply_input
 
 BLOCK_TICKS = 4096
@@ -110,11 +110,11 @@ def batches(
     on_warning: Callable[[int, str], None] | None = None,
     on_pull: Callable[[int, InputMessage], None] | None = None,
     block_ticks: int = BLOCK_TICKS,
-) -> Iterator[TickBatch]:
-    """Step sim as ticks() does, block_ticks ticks per compiled call; yield each block's TickBatch.
+) -> Iterator[Ticks]:
+    """Step sim as ticks() does, block_ticks ticks per kernel call; yield each block's Ticks.
 
-    The same ticks, inputs and numbers as ticks() to the last bit (Simulation.advance_many);
-    Simulation.snapshots(batch) gives what snapshot() would show after each tick.
+    The same ticks, inputs and numbers as ticks() (Simulation.advance(n, before_tick)), the
+    records unfilled: Simulation.fill(block, which) gives what snapshot() would show after a tick.
 
     Args:
         sim, inputs, duration_ns, command_interface, joint_interfaces, frame_id, on_warning: As for ticks().
@@ -158,9 +158,9 @@ def batches(
     total = max(0, -(-(duration_ns - sim.time_ns) // dt_ns))
     nxt = pull(0)
     while base < total and failure is None:
-        batch = sim.advance_many(min(block_ticks, total - base), before_tick)
-        if batch.states.shape[0]:
+        batch = sim.advance(min(block_ticks, total - base), before_tick, snapshots=False)
+        if batch.rows.shape[0]:
             yield batch
-        base += batch.states.shape[0]
+        base += batch.rows.shape[0]
     if failure is not None:
         raise failure

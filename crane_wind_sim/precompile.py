@@ -31,12 +31,11 @@ def _live() -> None:
     """The node's tick and its packed outputs (ros/node.py)."""
     from . import cdr, interface
     from .core import SimParams, Simulation
-    from .core.simulation import SNAPSHOT_SIZE
 
-    sim, row = Simulation(SimParams()), np.empty(SNAPSHOT_SIZE)
+    sim = Simulation(SimParams())
     sim.command_velocity('slew', 0.1)
     sim.set_wind((5.0, 0.0, 0.0))
-    sim.advance_row(row)
+    row = sim.advance().rows[0]
     sim.step()
     cdr.OutputEncoder().row_packer(list(interface.OUTPUTS)).pack(sim.time_ns, row)
 
@@ -48,8 +47,8 @@ def _blocks() -> None:
 
     sim = Simulation(SimParams())
     sim.command_velocity('slew', 0.1)
-    batch = sim.advance_many(3)
-    rows = sim.snapshots(batch)
+    batch = sim.advance(3, snapshots=False)
+    rows = sim.fill(batch)
     sim.advance()
     encoder = cdr.OutputEncoder()
     for key in interface.OUTPUTS:

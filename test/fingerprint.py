@@ -137,11 +137,24 @@ def _params(**changes: object):
     return config.to_sim_params(values)
 
 
+OLD_ROW = ('position', 'orientation', 'velocity', 'angular_velocity', 'bryant_angles', 'tension', 'rope_force', 'hook',
+           'boom_tip', 'wind', 'wind_force', 'effective_area', 'joint_positions', 'joint_velocities',
+           'constraint_error', 'slack', 'body_velocity')
+"""The fields of a snapshot row in the order the digests were first taken in (46 floats)."""
+
+
+def _old_rows(rows: np.ndarray) -> bytes:
+    from crane_wind_sim.core.snapshot import records
+
+    rec = records(np.atleast_2d(rows))
+    return np.column_stack([rec[f].reshape(rec.shape[0], -1) for f in OLD_ROW]).tobytes()
+
+
 def core(_: Path) -> dict[str, str]:
-    """Digests of the core's paths: step(), advance_row(), advance_many(), the batch, the env, linearize."""
+    """Digests of the core's paths: step(), tick by tick, in blocks, the batch, the env, linearize."""
     from crane_wind_sim import cdr, interface
     from crane_wind_sim.core.batch import Batch
-    from crane_wind_sim.core.simulation import SNAPSHOT_SIZE, Simulation
+    from crane_wind_sim.core.simulation import Simulation
     from crane_wind_sim.linear import linearize
 
     out: dict[str, str] = {}
@@ -160,20 +173,22 @@ def core(_: Path) -> dict[str, str]:
         out[f'core/{label}/encode'] = _sha(b''.join(encoder.encode(s, key) for s in snaps[::17]
                                                     for key in interface.OUTPUTS))
         sim = Simulation(params)
-        rows = np.empty((n, SNAPSHOT_SIZE))
+        rows = []
         for k in range(n):
             _script(sim, k)
-            sim.advance_row(rows[k])
-        out[f'core/{label}/advance_row'] = _sha(rows.tobytes())
+            rows.append(sim.advance().rows[0])
+        out[f'core/{label}/advance_row'] = _sha(_old_rows(np.array(rows)))
         packer = encoder.row_packer(list(interface.OUTPUTS))
         out[f'core/{label}/row_packer'] = _sha(b''.join(bytes(b) for k in range(0, n, 13)
                                                         for b in packer.pack(k * 1000, rows[k])))
         sim = Simulation(params)
-        batch = sim.advance_many(n, lambda k, s=sim: _script(s, k))
-        block = sim.snapshots(batch)
-        out[f'core/{label}/advance_many'] = _sha(block.tobytes() + batch.states.tobytes())
+        batch = sim.advance(n, lambda k, s=sim: _script(s, k))
+        from crane_wind_sim.core.snapshot import records
+
+        out[f'core/{label}/advance_many'] = _sha(_old_rows(batch.rows) + np.ascontiguousarray(
+            records(batch.rows)['state']).tobytes())
         out[f'core/{label}/pack_rows'] = _sha(b''.join(
-            encoder.pack_rows(key, batch.times_ns(), block).tobytes() for key in interface.OUTPUTS))
+            encoder.pack_rows(key, batch.times_ns(), batch.rows).tobytes() for key in interface.OUTPUTS))
     params = _params()
     batch = Batch(params, 3)
     rng = np.random.default_rng(5)

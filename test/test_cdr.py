@@ -12,27 +12,7 @@ from hypothesis import strategies as st
 from crane_wind_sim import config, frames
 from crane_wind_sim.cdr import ClockPacker, InputEncoder, OutputEncoder, TfEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
-from crane_wind_sim.core.simulation import (
-    S_ANGULAR,
-    S_AREA,
-    S_BODY_VELOCITY,
-    S_BRYANT,
-    S_CONSTRAINT,
-    S_HOOK,
-    S_JOINT_POSITIONS,
-    S_JOINT_VELOCITIES,
-    S_ORIENTATION,
-    S_POSITION,
-    S_ROPE_FORCE,
-    S_SLACK,
-    S_TENSION,
-    S_TIP,
-    S_VELOCITY,
-    S_WIND,
-    S_WIND_FORCE,
-    SNAPSHOT_SIZE,
-    snapshot_of_row,
-)
+from crane_wind_sim.core.snapshot import empty_records, records
 from crane_wind_sim.interface import OUTPUTS, TYPESTORE, body_velocity, deserialize, output_messages, serialize
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
@@ -204,16 +184,12 @@ def test_tf_encoder_refuses_a_wrong_number_of_transforms() -> None:
 
 
 def _row(snap: Snapshot) -> np.ndarray:
-    """Return the snapshot row (Simulation.snapshots' layout) of a snapshot."""
-    row = np.zeros(SNAPSHOT_SIZE)
-    for start, values in ((S_POSITION, snap.position), (S_ORIENTATION, snap.orientation), (S_VELOCITY, snap.velocity),
-                          (S_ANGULAR, snap.angular_velocity), (S_BRYANT, snap.bryant_angles),
-                          (S_TENSION, (snap.tension,)), (S_ROPE_FORCE, snap.rope_force), (S_HOOK, snap.hook),
-                          (S_TIP, snap.boom_tip), (S_WIND, snap.wind), (S_WIND_FORCE, snap.wind_force),
-                          (S_AREA, (snap.effective_area,)), (S_JOINT_POSITIONS, snap.joint_positions),
-                          (S_JOINT_VELOCITIES, snap.joint_velocities), (S_CONSTRAINT, (snap.constraint_error,)),
-                          (S_SLACK, (float(snap.slack),)), (S_BODY_VELOCITY, body_velocity(snap))):
-        row[start:start + len(values)] = values
+    """Return the record (snapshot.TICK, as a float row) of a snapshot, field by field by name."""
+    row = empty_records(1)[0]
+    rec = records(row)
+    for name in Snapshot._fields[1:]:
+        rec[name] = float(getattr(snap, name)) if name == 'slack' else getattr(snap, name)
+    rec['body_velocity'] = body_velocity(snap)
     return row
 
 
@@ -224,7 +200,7 @@ def test_packed_rows_are_the_encoder_s_bytes(snaps, frame_id, load_frame_id) -> 
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
     rows = np.array([_row(s) for s in snaps])
     times = np.array([s.time_ns for s in snaps], dtype=np.int64)
-    assert all(snapshot_of_row(s.time_ns, r) == s for s, r in zip(snaps, rows))
+    assert all(Snapshot.of(s.time_ns, r) == s for s, r in zip(snaps, rows))
     for key in OUTPUTS:
         packed = encoder.pack_rows(key, times, rows)
         assert [p.tobytes() for p in packed] == [encoder.encode(s, key) for s in snaps], key

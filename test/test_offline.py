@@ -38,8 +38,8 @@ def test_batches_are_the_ticks_of_ticks() -> None:
 
     blocks = list(batches(sim, inputs, duration_ns=duration_ns, block_ticks=700,
                           on_warning=lambda t, w: got_warned.append((t, w)), on_pull=on_pull))
-    assert [b.states.shape[0] for b in blocks] == [700, 700, 700, 400]
-    np.testing.assert_array_equal(np.vstack([b.states for b in blocks]), np.array(states))
+    assert [b.rows.shape[0] for b in blocks] == [700, 700, 700, 400]
+    np.testing.assert_array_equal(np.vstack([b.records()['state'] for b in blocks]), np.array(states))
     assert sim.snapshot() == ref.snapshot()
     assert warned and got_warned == warned
     assert got_pulled == pulled

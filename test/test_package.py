@@ -106,7 +106,7 @@ def test_the_colcon_build_compiles_the_core_into_the_install(install: Path) -> N
     cache, and the installed package loads every compiled path from it (no cache file is written)."""
     (site,) = install.glob('lib/python3*/site-packages')
     cache = {p: p.stat().st_mtime_ns for p in site.rglob('__pycache__/*.nb[ic]')}
-    assert any(p.name.startswith('simulation.live_tick') for p in cache), sorted(p.name for p in cache)[:20]
+    assert any(p.name.startswith('kernel.run') for p in cache), sorted(p.name for p in cache)[:20]
     result = subprocess.run([sys.executable, '-m', f'{PACKAGE}.precompile'], cwd=install, env=installed_env(install),
                             capture_output=True, text=True, timeout=120, check=False)
     assert result.returncode == 0, result.stderr

@@ -6,8 +6,8 @@ duration, and writes the inputs and the outputs into one bag, with the parameter
 offline.ticks has it); the outputs of a tick are stamped with the time at its end.
 
 Two loops give the same bag. The batched one (the default with the compiled core) plans a block
-of ticks' inputs, runs them in one compiled call (Simulation.advance_many), computes the
-outputs of the whole block (Simulation.snapshots), packs each output's CDR for the block with
+of ticks' inputs, runs them in one kernel call (Simulation.advance), computes the
+outputs of the whole block (Simulation.fill), packs each output's CDR for the block with
 numpy (cdr.OutputEncoder.pack_rows) and writes it in one go (BagWriter.write_rows). The
 tick-by-tick one (``batch=False``) builds rosbags messages from each tick's snapshot and writes
 them one by one: the reference the batched loop is held to, byte for byte
@@ -31,7 +31,6 @@ from ..cdr import InputEncoder, OutputEncoder
 from ..core import Simulation, Snapshot
 from ..core.checks import number
 from ..core.jit import ENABLED as COMPILED
-from ..core.simulation import snapshot_of_row
 from ..errors import SimulateError
 from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, output_messages, resolve
 from ..offline import InputMessage, batches, run
@@ -300,7 +299,7 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface'],
                          joint_interfaces=command_interfaces(values),
                          frame_id=frame_id, on_warning=_warn_at(warn), on_pull=pulled):
-        n = batch.states.shape[0]
+        n = batch.rows.shape[0]
         times = batch.times_ns()
         if period is None:
             chosen = np.ones(n, dtype=bool)
@@ -315,13 +314,13 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
             for k in range(n):
                 marked[k] = marks.due(int(times[k]))
         needed = np.flatnonzero(chosen | marked)
-        rows = sim.snapshots(batch, needed)
+        rows = sim.fill(batch, needed)
         where = np.full(n, -1)
         where[needed] = np.arange(needed.size)
         out_rows = where[chosen]
         out_times = times[chosen]
         for k in np.flatnonzero(marked).tolist():
-            snap = snapshot_of_row(int(times[k]), rows[where[k]])
+            snap = Snapshot.of(int(times[k]), rows[where[k]])
             data = bytes(typestore.serialize_cdr(markers.marker_array(snap, marks.params), markers.TOPIC.msgtype))  # type: ignore[union-attr]
             extras.append((base + k, 2, marks.topic, snap.time_ns, data))  # type: ignore[union-attr]
         if marks is not None:

@@ -69,20 +69,10 @@ import numpy as np
 from .. import config
 from ..core import JOINT_NAMES, Applied, InputError, ParameterError, SimParams, Simulation
 from ..core.crane import boom_tip
+from ..core.inputs import HeldInputs, check_applied
 from ..core.jit import ENABLED as COMPILED
 from ..core.rotation import quat_to_bryant
-from ..core.simulation import (
-    S_BRYANT,
-    S_JOINT_POSITIONS,
-    S_ORIENTATION,
-    S_POSITION,
-    S_ROPE_FORCE,
-    S_TIP,
-    S_WIND,
-    HeldInputs,
-    check_applied,
-    command_arrays,
-)
+from ..core.snapshot import records
 from ..interface import (
     APPLIED,
     OUTPUTS,
@@ -599,7 +589,7 @@ class _Rows:
                           s.bryant_angles, s.wind, s.boom_tip))
 
     def add_block(self, times_ns: np.ndarray, rows: np.ndarray) -> None:
-        """Add the snapshot rows (Simulation.snapshots) of a block of ticks."""
+        """Add the records (Simulation.advance) of a block of ticks."""
         self.blocks.append((times_ns, rows))
 
     def run(self) -> _Run:
@@ -607,9 +597,9 @@ class _Rows:
         if self.blocks:
             t = np.concatenate([b[0] for b in self.blocks])
             rows = np.concatenate([b[1] for b in self.blocks])
-            cols = [(S_POSITION, 3), (S_ORIENTATION, 4), (S_ROPE_FORCE, 3), (S_JOINT_POSITIONS, 4), (S_BRYANT, 3),
-                    (S_WIND, 3), (S_TIP, 3)]
-            return _Run(t, *(rows[:, c:c + w].copy() for c, w in cols))
+            rec = records(rows)
+            fields = ('position', 'orientation', 'rope_force', 'joint_positions', 'bryant_angles', 'wind', 'boom_tip')
+            return _Run(t, *(np.ascontiguousarray(rec[f]) for f in fields))
         r = self.rows
         return _Run(np.array([x[0] for x in r], dtype=np.int64),
                     *(np.array([x[i] for x in r], dtype=float) for i in range(1, 8)))
@@ -691,8 +681,7 @@ def _replay_applied(
     As the node: at each tick, first the parameter changes that take effect at its start (the
     core's parameters are replaced where they differ), then the applied commands and wind, then
     the tick with them. With the compiled core the ticks between two parameter changes go in
-    blocks of one compiled call (Simulation.advance_ticks: the numbers of Simulation.step, to
-    the last bit); without it tick by tick.
+    blocks of one compiled call (Simulation.advance: the numbers of Simulation.step); without it tick by tick.
     """
     sim = Simulation(config.to_sim_params(values))
     dt_ns = sim.params.integrator.dt_ns
@@ -705,7 +694,7 @@ def _replay_applied(
                 sim.set_params(plan.params[k])
             rows.add(sim.step(a))
         return rows.run(), len(plan.params)
-    commands = [command_arrays(a) for a in plan.applied]
+    commands = [a.arrays() for a in plan.applied]
     modes = np.array([c[0] for c in commands], dtype=np.int64).reshape(ticks, -1)
     held_values = np.array([c[1] for c in commands], dtype=np.float64).reshape(ticks, -1)
     winds = np.array([a.wind for a in plan.applied], dtype=np.float64).reshape(ticks, 3)
@@ -713,8 +702,8 @@ def _replay_applied(
     for k0, k1 in zip(cuts, cuts[1:]):
         if k0 in plan.params:
             sim.set_params(plan.params[k0])
-        batch = sim.advance_ticks(HeldInputs(modes[k0:k1], held_values[k0:k1], winds[k0:k1]))
-        rows.add_block(batch.times_ns(), sim.snapshots(batch))
+        batch = sim.advance(held=HeldInputs(modes[k0:k1], held_values[k0:k1], winds[k0:k1]))
+        rows.add_block(batch.times_ns(), batch.rows)
     return rows.run(), len(plan.params)
 
 

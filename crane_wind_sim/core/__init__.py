@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .errors import DivergenceError, InputError, IntegrationError, ParameterError
+from .inputs import Applied, HeldInputs, InputStatus
 from .params import (
     JOINT_NAMES,
     AeroParams,
@@ -15,10 +16,12 @@ from .params import (
     RopeParams,
     SimParams,
 )
-from .simulation import Applied, HeldInputs, InputStatus, Simulation, Snapshot, TickBatch, TickStats
+from .simulation import Simulation, Ticks, TickStats
+from .snapshot import TICK, Snapshot
 
 __all__ = [
     'JOINT_NAMES',
+    'TICK',
     'AeroParams',
     'Applied',
     'CraneParams',
@@ -37,6 +40,6 @@ __all__ = [
     'SimParams',
     'Simulation',
     'Snapshot',
-    'TickBatch',
     'TickStats',
+    'Ticks',
 ]

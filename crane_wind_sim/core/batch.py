@@ -3,7 +3,7 @@
 A batch holds, per simulation, the load's state, the joints and the integrator's next step, and
 takes per call and simulation the velocity commands of some joints (held) and per tick the wind
 at the anemometer. It is Simulation.advance() for inputs given at every tick (so none goes stale): the
-same compiled tick (simulation.compiled_tick), so simulation i of a batch and a Simulation fed
+same compiled tick (kernel.tick), so simulation i of a batch and a Simulation fed
 the same inputs agree to the last bit. Joints not commanded hold, as a Simulation's do before
 their first command.
 """
@@ -19,21 +19,13 @@ from .aero import profile_factor
 from .crane import boom_tip
 from .divergence import check_state
 from .errors import DivergenceError, InputError
+from .inputs import ABSURD_WIND, joint_index
 from .jit import jit
+from .kernel import A_CRANE, A_TIP, A_WIND, WIND, piece_args, state_ok, tick, tip_reading_scale
 from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
 from .rotation import quat_to_matrix
-from .simulation import (
-    A_CRANE,
-    A_TIP,
-    A_WIND,
-    ABSURD_WIND,
-    Simulation,
-    compiled_tick,
-    joint_index,
-    piece_args,
-    tip_reading_scale,
-)
+from .simulation import Simulation
 from .stepper import check
 from .swing import rope_angles
 
@@ -94,7 +86,7 @@ def batch_ticks(
 ) -> None:
     """Advance every active simulation of a batch by winds.shape[1] ticks, in place, in one call.
 
-    Each tick k sets simulation i's wind to winds[i, k] (in args[i]) and runs compiled_tick (see
+    Each tick k sets simulation i's wind to winds[i, k] (in args[i]) and runs kernel.tick (see
     it for the other arguments), then the divergence guard of Simulation.advance: a non-finite
     state or a kinetic energy above energy = (mass, Jx, Jy, Jz, bound). status[i] is 0 when all
     went well; else the stepper's code or DIVERGED, where[i] = (tick, time into it, step, error
@@ -108,7 +100,7 @@ def batch_ticks(
         for k in range(winds.shape[1]):
             for c in range(3):
                 args[i, A_WIND + c] = winds[i, k, c]
-            y, x, v, _, h, _, _, _, _, code, t_at, h_at, err = compiled_tick(
+            y, x, v, _, h, _, _, _, _, code, t_at, h_at, err = tick(
                 ys[i], qs[i], qds[i], modes[i], values[i], limits, args[i], dt, hs[i], rtol, atol, max_steps)
             if code != 0:
                 status[i] = code
@@ -118,9 +110,7 @@ def batch_ticks(
                 where[i, 3] = err
                 break
             ys[i] = y
-            e = 0.5 * (mass * (y[3] * y[3] + y[4] * y[4] + y[5] * y[5])
-                       + jx * y[10] * y[10] + jy * y[11] * y[11] + jz * y[12] * y[12])
-            if not (np.all(np.isfinite(y)) and e <= bound):
+            if not state_ok(y, mass, jx, jy, jz, bound):
                 status[i] = DIVERGED
                 where[i, 0] = k
                 break
@@ -175,7 +165,7 @@ class Batch:
         self.time_ns[mask] = 0
         self.modes[mask] = HOLD
         self.values[mask] = 0.0
-        self.args[mask, A_WIND:A_WIND + 3] = 0.0
+        self.args[mask, WIND] = 0.0
 
     def advance(self, commands: np.ndarray, wind: np.ndarray, *, only: np.ndarray | None = None) -> None:
         """Advance every simulation one tick with these velocity commands (n, joints) and winds (n, 3).

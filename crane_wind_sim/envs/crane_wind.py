@@ -22,7 +22,8 @@ import numpy as np
 from .. import config
 from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
-from ..core.simulation import A_WIND, joint_index, piece_args
+from ..core.inputs import joint_index
+from ..core.kernel import WIND, piece_args
 from ..core.wind import Kaimal
 from ..wind_spec import WindSpec, held_wind, parse_wind_spec
 from .rewards import SlewToTarget
@@ -172,7 +173,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
     def _set_wind(self, tick: int) -> None:
         w = self._winds[min(tick, self._winds.shape[0] - 1)]
         self.simulation.set_wind((w[0], w[1], w[2]))
-        self._args[A_WIND:A_WIND + 3] = w
+        self._args[WIND] = w
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -198,7 +199,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
                 sim.command_velocity(j, v)
             sim.advance()
         self._step += 1
-        self._args[A_WIND:A_WIND + 3] = self._winds[min(base + self.ticks_per_step, self._winds.shape[0] - 1)]
+        self._args[WIND] = self._winds[min(base + self.ticks_per_step, self._winds.shape[0] - 1)]
         # The wind observed is the one in force over the next tick (set again at its start).
         obs = self._observe()
         reward = float(self.reward(obs, act, self.step_s))

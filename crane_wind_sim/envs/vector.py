@@ -19,7 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..core import SimParams
 from ..core.batch import Batch
-from ..core.simulation import A_WIND
+from ..core.kernel import WIND
 from ..wind_spec import WindSpec
 from .crane_wind import CraneWindEnv, Reward, reseeded
 
@@ -73,7 +73,7 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
             self._winds[i] = schedule
         self.batch.reset(mask)
         self._steps[mask] = 0
-        self.batch.args[mask, A_WIND:A_WIND + 3] = self._winds[mask, 0]
+        self.batch.args[mask, WIND] = self._winds[mask, 0]
 
     def reset(
         self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
@@ -104,7 +104,7 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self.batch.advance_ticks(acts, self._winds[rows[:, None], ticks], only=running)
         self._steps[running] += 1
         tick = np.minimum(self._steps * env.ticks_per_step, last)
-        self.batch.args[:, A_WIND:A_WIND + 3] = self._winds[rows, tick]
+        self.batch.args[:, WIND] = self._winds[rows, tick]
         if restart.any():
             self._reset_envs(restart)
         obs = self.batch.observe()

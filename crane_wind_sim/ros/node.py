@@ -5,7 +5,7 @@ messages (interface.deserialize) and queue them. Each tick (the steady-clock tim
 call in lockstep) applies the pending parameter changes, then every queued input in arrival order
 (as the offline simulator applies, before a tick, every input whose time has come), steps the
 core once by the fixed dt = 1/rate_hz, and publishes the outputs' CDR bytes, stamped in sim time.
-A tick is one compiled call for the physics and its snapshot row (Simulation.advance_row) and one
+A tick is one kernel call for the physics and its record (Simulation.advance) and one
 for the bytes of every output taken (cdr.RowPacker); the Snapshot is made only when asked for
 (diagnostics, markers, TF). On a VM every wake-up starts with cold caches, so what a tick touches
 costs more than what it computes: it touches as little as it can.
@@ -67,7 +67,8 @@ from ..core import (
     Snapshot,
     safety,
 )
-from ..core.simulation import MIN_TIP_HEIGHT, SNAPSHOT_SIZE, snapshot_of_row
+from ..core.kernel import MIN_TIP_HEIGHT
+from ..core.snapshot import empty_records
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, sim_interfaces, tf, trajectories, wind
 from .diagnostics import Counts, TopicCounter
@@ -166,15 +167,12 @@ class CraneSimNode(Node):
         self._encoder = cdr.OutputEncoder(frame_id=self._frame_id, load_frame_id=self._load_frame_id)
         # A throw-away tick first, down the path the loop takes: with numba its functions compile
         # (or load from the cache) now, at start, and not in the first tick of the loop.
-        warm, row = Simulation(checked.sim), np.empty(SNAPSHOT_SIZE)
-        warm.advance_row(row)
-        self._encoder.row_packer(list(interface.OUTPUTS)).pack(warm.time_ns, row)
+        warm = Simulation(checked.sim)
+        self._encoder.row_packer(list(interface.OUTPUTS)).pack(warm.time_ns, warm.advance().rows[0])
         self._packer = self._encoder.row_packer(())
         self._clock_packer = cdr.ClockPacker()
-        self._row = np.empty(SNAPSHOT_SIZE)
-        """The snapshot row of the last good tick (what _last_snapshot() shows once a tick is done)..."""
-        self._row_next = np.empty(SNAPSHOT_SIZE)
-        """... and the one the next tick fills."""
+        self._row = empty_records(1)[0]
+        """The record of the last good tick (what _last_snapshot() shows once a tick is done)."""
         self._lockstep: bool = values['lockstep']
         self._rtf: float = values['real_time_factor']
         self._pending = False
@@ -568,7 +566,7 @@ class CraneSimNode(Node):
     def _last_snapshot(self) -> Snapshot | None:
         """Return the snapshot of the last good tick (or before any, the start's), None if none is good."""
         if self._last is None and self._last_time is not None:
-            self._last = snapshot_of_row(self._last_time, self._row)
+            self._last = Snapshot.of(self._last_time, self._row)
         return self._last
 
     def _tick(self) -> bool:
@@ -592,9 +590,8 @@ class CraneSimNode(Node):
         applied = self._sim.applied()
         if applied is not self._announced or self._values is not self._announced_values:
             self._announce(applied)
-        row = self._row_next
         try:
-            finite = self._sim.advance_row(row, applied)
+            ticks = self._sim.advance(applied=applied)
         except DivergenceError as exc:
             return self._halt(str(exc))
         except IntegrationError as exc:
@@ -602,11 +599,12 @@ class CraneSimNode(Node):
         except ArithmeticError as exc:  # the compiled core on a state gone wrong
             return self._halt(f'{type(exc).__name__}: {exc}')
         time_ns = self._sim.time_ns
-        if not finite:
+        row = ticks.rows[0]
+        if ticks.first_not_finite >= 0:
             return self._fail(f'non-finite output at t = {time_ns * 1e-9:.9g} s, not published')
         self._error = ''
         self._stopped = False
-        self._row, self._row_next = row, self._row
+        self._row = row
         self._last, self._last_time = None, time_ns
         self._ticks += 1
         self._publish(time_ns, row, start)

@@ -26,7 +26,7 @@ from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 from ..core import InputError, ParameterError
-from ..core.simulation import ABSURD_WIND
+from ..core.inputs import ABSURD_WIND
 from ..core.wind import AnemometerReading, FusedWind, GustMeter, fuse, profile_scale
 from ..core.wind import wind_vector as core_wind_vector
 from ..interface import INPUTS

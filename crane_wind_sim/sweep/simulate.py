@@ -19,23 +19,13 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import config
-from ..control.cycle import RAMP_S, Move, cycle_velocities, scaled
+from ..control.cycle import RAMP_S, Move, scaled
 from ..core import Simulation
 from ..core.actuator import HOLD, VELOCITY
 from ..core.aero import profile_factor
 from ..core.crane import boom_tip
-from ..core.jit import ENABLED as COMPILED
+from ..core.inputs import ABSURD_WIND, HeldInputs
 from ..core.params import JOINT_NAMES, SimParams
-from ..core.simulation import (
-    ABSURD_WIND,
-    S_HOOK,
-    S_JOINT_VELOCITIES,
-    S_POSITION,
-    S_SLACK,
-    S_TENSION,
-    S_TIP,
-    HeldInputs,
-)
 from ..core.wind import Constant, Kaimal, Recorded, eog_speed, to_world, turbulence_intensity
 from ..errors import one_line
 from .metrics import METRICS, chart_use, residual_swing, rope_angles, wind_limits
@@ -166,55 +156,12 @@ def _tip_speeds(params: SimParams, q_start: np.ndarray, wind: np.ndarray) -> np.
     return out
 
 
-def _look_per_tick(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Move, ...], n: int, dt: float,
-                   stride: int, refresh: int, tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
-    """Run the ticks one by one (set_wind, command_velocity, advance); return the samples (the reference)."""
-    winds = wind.tolist()
-    sample_t: list[float] = []
-    tension: list[float] = []
-    position: list[tuple[float, float, float]] = []
-    rope: list[tuple[float, float, float]] = []
-    rest: list[bool] = []
-    slack: list[bool] = []
-
-    def look() -> None:
-        snap = sim.snapshot()
-        sample_t.append(snap.time_ns * 1e-9)
-        tension.append(snap.tension)
-        position.append(snap.position)
-        h, tip = snap.hook, snap.boom_tip
-        rope.append((h[0] - tip[0], h[1] - tip[1], h[2] - tip[2]))
-        rest.append(all(abs(v) <= r for v, r in zip(snap.joint_velocities, at_rest)))
-        slack.append(snap.slack)
-
-    command = [0.0] * len(JOINT_NAMES)
-    last_command = -refresh
-    for k in range(n):
-        sim.set_wind(winds[k])
-        if tip_wind:
-            tw = sim.boom_tip_wind()
-            speeds[k] = math.hypot(tw[0], tw[1])
-        if moves:
-            v = cycle_velocities(k * dt, moves)
-            if v != command or k - last_command >= refresh:
-                for j, vj in enumerate(v):
-                    sim.command_velocity(j, vj)
-                command, last_command = v, k
-        if k == 0:
-            look()
-        sim.advance()
-        if (k + 1) % stride == 0 or k + 1 == n:
-            look()
-
-    return sample_t, tension, position, rope, rest, slack
-
-
-def _look_batched(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Move, ...], n: int, dt: float,
-                  stride: int, refresh: int, tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
-    """Run the ticks in blocks of one compiled call each; return the samples, those of _look_per_tick."""
+def _look(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Move, ...], n: int, dt: float,
+          stride: int, tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
+    """Run the ticks in blocks of one kernel call each; return the samples (the start and every stride-th tick)."""
     modes, values = _commands(params, moves, n, dt, bool(moves))
     bad = _first_bad_wind(wind)
-    sim.set_wind(tuple(wind[0].tolist()))  # what the first look sees, as tick by tick
+    sim.set_wind(tuple(wind[0].tolist()))  # what the first look sees
     first = sim.snapshot()
     sample_t = [first.time_ns * 1e-9]
     tension = [first.tension]
@@ -226,29 +173,28 @@ def _look_batched(sim: Simulation, params: SimParams, wind: np.ndarray, moves: t
     end = n if bad is None else bad
     for k0 in range(0, end, BLOCK_TICKS):
         k1 = min(end, k0 + BLOCK_TICKS)
-        batch = sim.advance_ticks(HeldInputs(modes[k0:k1], values[k0:k1], wind[k0:k1]))
-        if tip_wind:
-            speeds[k0:k1] = _tip_speeds(params, np.vstack([q_start, batch.joint_positions[:-1]]), wind[k0:k1])
-            q_start = batch.joint_positions[-1:]
         ticks = np.arange(k0, k1)
-        sampled = np.flatnonzero(((ticks + 1) % stride == 0) | (ticks + 1 == n))
-        rows = sim.snapshots(batch, sampled)
-        sample_t += (batch.times_ns()[sampled] * 1e-9).tolist()
-        tension += rows[:, S_TENSION].tolist()
-        position += [tuple(r) for r in rows[:, S_POSITION:S_POSITION + 3].tolist()]
-        rope += [tuple(r) for r in (rows[:, S_HOOK:S_HOOK + 3] - rows[:, S_TIP:S_TIP + 3]).tolist()]
-        joint_v = np.abs(rows[:, S_JOINT_VELOCITIES:S_JOINT_VELOCITIES + 4])
-        rest += (joint_v <= np.asarray(at_rest)).all(axis=1).tolist()
-        slack += (rows[:, S_SLACK] != 0.0).tolist()
+        looked = ((ticks + 1) % stride == 0) | (ticks + 1 == n)
+        block = sim.advance(held=HeldInputs(modes[k0:k1], values[k0:k1], wind[k0:k1]), snapshots=looked)
+        rec = block.records()
+        if tip_wind:
+            speeds[k0:k1] = _tip_speeds(params, np.vstack([q_start, rec['joint_positions'][:-1]]), wind[k0:k1])
+            q_start = rec['joint_positions'][-1:]
+        sampled = np.flatnonzero(looked)
+        rows = rec[sampled]
+        sample_t += (block.times_ns()[sampled] * 1e-9).tolist()
+        tension += rows['tension'].tolist()
+        position += [tuple(r) for r in rows['position'].tolist()]
+        rope += [tuple(r) for r in (rows['hook'] - rows['boom_tip']).tolist()]
+        rest += (np.abs(rows['joint_velocities']) <= np.asarray(at_rest)).all(axis=1).tolist()
+        slack += (rows['slack'] != 0.0).tolist()
     if bad is not None:
-        sim.set_wind(tuple(wind[bad].tolist()))  # raises the tick-by-tick run's InputError
+        sim.set_wind(tuple(wind[bad].tolist()))  # raises the InputError that names the wind
     return sample_t, tension, position, rope, rest, slack
 
 
-def simulate_run(spec: SweepSpec, run: RunDef, *, batch: bool = True) -> dict[str, Any]:
+def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
     """Run one simulation of the sweep; return its metrics (METRICS names).
-
-    batch=False runs the ticks one by one: the reference the compiled blocks are held to.
 
     Raises:
         Exception: Whatever the parameters, the wind or the integration raise (ParameterError,
@@ -267,17 +213,14 @@ def simulate_run(spec: SweepSpec, run: RunDef, *, batch: bool = True) -> dict[st
     wind = wind_series(spec, run, values, times, warmup)
     moves = _moves(spec, sweep_values(run.values)['cycle.speed_factor'], warmup)
     stride = max(1, round(params.integrator.rate_hz / spec.sample_rate_hz))
-    timeout = params.inputs.command_timeout
-    refresh = max(1, math.floor(0.5 * timeout / dt)) if timeout > 0.0 else n + 1
     tip_wind = _tip_wind_needed(params)
     cycle_end = max((m.end for m in moves), default=warmup)
     # A joint that stops inside a tick may keep a velocity of rounding size (1e-17): that is rest.
     at_rest = [REST_FRACTION * lim.max_velocity for lim in params.crane.limits]
 
     speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
-    look = _look_batched if batch and COMPILED else _look_per_tick
-    sample_t, tension, position, rope, rest, slack = look(sim, params, wind, moves, n, dt, stride, refresh, tip_wind,
-                                                at_rest, speeds)
+    sample_t, tension, position, rope, rest, slack = _look(sim, params, wind, moves, n, dt, stride, tip_wind, at_rest,
+                                                           speeds)
 
     t = np.asarray(sample_t)
     measured = t >= warmup - 1e-12

@@ -12,7 +12,8 @@ from hypothesis import strategies as st
 from crane_wind_sim import config
 from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
 from crane_wind_sim.core.divergence import check_state, kinetic_energy, kinetic_energy_bound
-from crane_wind_sim.core.simulation import ABSURD_WIND, MIN_TIP_HEIGHT
+from crane_wind_sim.core.inputs import ABSURD_WIND
+from crane_wind_sim.core.kernel import MIN_TIP_HEIGHT
 from crane_wind_sim.core.stepper import BUDGET, NON_FINITE, StepStats, check
 from crane_wind_sim.scenarios import SCENARIOS
 

@@ -238,8 +238,7 @@ def test_constraint_drift_stays_below_a_micrometre_for_an_hour() -> None:
     """An hour of gusty wind and slewing back and forth at 100 Hz: | |d| - chi | < 1e-6 m throughout.
 
     The constraint error is sampled every second of sim time (3600 samples) and at the end. Each
-    second runs as one compiled block (advance_many: the numbers of advance() tick by tick,
-    test_batch.py), the inputs set before every tick.
+    second runs as one block of the kernel (advance(100, inputs)), the inputs set before every tick.
     """
     sim = Simulation(params(mass=1200.0, size=(2.21, 0.85, 0.85), hook=None, length=3.0,
                             cd=1.05, rtol=1e-6, atol=1e-9, command_timeout=0.5))
@@ -252,7 +251,7 @@ def test_constraint_drift_stays_below_a_micrometre_for_an_hour() -> None:
 
     worst = 0.0
     for _ in range(3600):
-        sim.advance_many(100, inputs)
+        sim.advance(100, inputs, snapshots=False)
         worst = max(worst, abs(sim.snapshot().constraint_error))
     assert sim.time_ns == 3600 * 10**9
     assert worst < 1e-6

@@ -17,7 +17,8 @@ from rclpy.parameter import Parameter
 from crane_wind_sim import interface
 from crane_wind_sim.core import DivergenceError, IntegrationError
 from crane_wind_sim.core.divergence import kinetic_energy_bound
-from crane_wind_sim.core.simulation import ABSURD_WIND, MIN_TIP_HEIGHT
+from crane_wind_sim.core.inputs import ABSURD_WIND
+from crane_wind_sim.core.kernel import MIN_TIP_HEIGHT
 from crane_wind_sim.ros import node as node_module
 from crane_wind_sim.ros.diagnostics import Level
 
@@ -343,11 +344,11 @@ def test_non_finite_state_halts_and_names_it(ros_domain_id: int, monkeypatch: py
         listen_outputs(h)
         step(h, 2)
 
-        def nan_tick(row: object, applied: object = None) -> bool:
+        def nan_tick(*args: object, **kwargs: object) -> None:
             msg = 'non-finite state at t = 0.0312 s (step 0.00113 s)'
             raise DivergenceError(msg)
 
-        monkeypatch.setattr(node.simulation, 'advance_row', nan_tick)  # the node's tick
+        monkeypatch.setattr(node.simulation, 'advance', nan_tick)  # the node's tick
         (r,) = step(h)
         assert not r.success
         assert r.message == 'diverged: non-finite state at t = 0.0312 s (step 0.00113 s); ~/reset to recover'

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import copy
+import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
+from crane_wind_sim.control.cycle import cycle_velocities
+from crane_wind_sim.core import JOINT_NAMES
 from crane_wind_sim.sweep import SweepSpec, parse_spec
 
 SMALL: dict[str, Any] = {
@@ -46,3 +50,41 @@ def write_spec(path: Path, doc: dict[str, Any]) -> Path:
     """Write a spec document as YAML; return its path."""
     path.write_text(yaml.safe_dump(doc, sort_keys=False), encoding='utf-8')
     return path
+
+
+def look_tick_by_tick(sim: Any, params: Any, wind: np.ndarray, moves: tuple, n: int, dt: float, stride: int,
+                      tip_wind: bool, at_rest: list[float], speeds: np.ndarray) -> tuple:
+    """The samples of a sweep run taken the plain way: per tick set_wind, command_velocity (on a change
+    and every half command timeout), advance(), and snapshot() every stride ticks (sweep.simulate._look's
+    signature, to stand in for it)."""
+    timeout = params.inputs.command_timeout
+    refresh = max(1, math.floor(0.5 * timeout / dt)) if timeout > 0.0 else n + 1
+    samples: tuple[list, ...] = ([], [], [], [], [], [])
+
+    def look() -> None:
+        snap = sim.snapshot()
+        h, tip = snap.hook, snap.boom_tip
+        for out, value in zip(samples, (snap.time_ns * 1e-9, snap.tension, snap.position,
+                                        (h[0] - tip[0], h[1] - tip[1], h[2] - tip[2]),
+                                        all(abs(v) <= r for v, r in zip(snap.joint_velocities, at_rest)), snap.slack)):
+            out.append(value)
+
+    command = [0.0] * len(JOINT_NAMES)
+    last_command = -refresh
+    for k in range(n):
+        sim.set_wind(wind[k].tolist())
+        if tip_wind:
+            tw = sim.boom_tip_wind()
+            speeds[k] = math.hypot(tw[0], tw[1])
+        if moves:
+            v = cycle_velocities(k * dt, moves)
+            if v != command or k - last_command >= refresh:
+                for j, vj in enumerate(v):
+                    sim.command_velocity(j, vj)
+                command, last_command = v, k
+        if k == 0:
+            look()
+        sim.advance()
+        if (k + 1) % stride == 0 or k + 1 == n:
+            look()
+    return samples

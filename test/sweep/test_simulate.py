@@ -16,7 +16,7 @@ from crane_wind_sim.sweep import execute_run, run_def, simulate_run
 from crane_wind_sim.sweep.runs import node_values
 from crane_wind_sim.sweep.simulate import wind_series
 
-from .support import spec_of
+from .support import look_tick_by_tick, spec_of
 
 G = 9.81
 
@@ -143,13 +143,19 @@ def test_gust_at_the_boom_tip_through_the_profile() -> None:
     ({'wind.mean': 6.0, 'commands.timeout': 0.0, 'rate_hz': 250.0}, {'cycle': 'paper', 'duration': 41.0}),
     ({'wind.mean': 3.0}, {'duration': 7.0}),
 ])
-def test_batched_run_equals_the_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any]) -> None:
-    """Compiled blocks and the per-tick loop give the same metrics to the last bit (turbulence, tip wind, cycles)."""
+def test_blocks_give_the_metrics_of_the_plain_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any],
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """The run's planned blocks and a plain loop of set_wind, command_velocity, advance and snapshot give the same
+    metrics to the last bit (turbulence, tip wind, cycles)."""
+    from crane_wind_sim.sweep import simulate as module
+
     spec = spec_of(_doc(parameters, runs=2, **top))
     for number in range(2):
         run = run_def(spec, number)
         fast = simulate_run(spec, run)
-        slow = simulate_run(spec, run, batch=False)
+        with monkeypatch.context() as m:
+            m.setattr(module, '_look', look_tick_by_tick)
+            slow = simulate_run(spec, run)
         assert fast.keys() == slow.keys()
         for key in fast:
             assert fast[key] == slow[key] or (math.isnan(fast[key]) and math.isnan(slow[key])), key
@@ -159,9 +165,12 @@ def test_absurd_wind_fails_the_batched_run_as_the_tick_by_tick_one() -> None:
     """A gust past the absurd-wind limit: the same failure text from both loops."""
     spec = spec_of(_doc({'wind.mean': 100.0, 'gust.amplitude': 80.0, 'gust.start': 1.0}, duration=20.0))
     results = []
-    for batch in (True, False):
-        with pytest.raises(Exception) as info:
-            simulate_run(spec, run_def(spec, 0), batch=batch)
+    from crane_wind_sim.sweep import simulate as module
+
+    for look in (module._look, look_tick_by_tick):
+        with pytest.raises(Exception) as info, pytest.MonkeyPatch.context() as m:
+            m.setattr(module, '_look', look)
+            simulate_run(spec, run_def(spec, 0))
         results.append((type(info.value), str(info.value)))
     assert results[0] == results[1]
     assert 'absurd' in results[0][1]

@@ -1,4 +1,5 @@
-"""Simulation.advance_many / advance_ticks against advance() tick by tick: the same numbers, to the last bit."""
+"""Simulation.advance(n, before_tick) in blocks against advance() tick by tick: the planning of a block's inputs,
+its cuts and its failures change no number (docs/exactness.md)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,6 @@ import pytest
 
 from crane_wind_sim import config
 from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
-from crane_wind_sim.core.simulation import SNAPSHOT_SIZE, snapshot_of_row
 from crane_wind_sim.scenarios import SCENARIOS
 
 
@@ -36,7 +36,7 @@ SETUPS = [
     ('wind.profile:=power_law', 'wind.anemometer_mount:=boom_tip', 'aero.relative_velocity:=true'),
     ('rope.model:=elastic', 'integrator.rtol:=1e-6', 'integrator.atol:=1e-8'),
 ]
-"""The configurations the fast paths are held to advance() in: the defaults, stale inputs, a tip anemometer
+"""The configurations blocks are held to advance() in: the defaults, stale inputs, a tip anemometer
 with relative wind, the elastic rope with tight tolerances."""
 
 
@@ -58,16 +58,16 @@ def test_batch_equals_per_tick_to_the_bit(overrides: tuple[str, ...]) -> None:
     n = 600
     ref, states, snaps = _per_tick(params, n)
     sim = Simulation(params)
-    batch = sim.advance_many(250, lambda k: _inputs(k, sim))
-    rest = sim.advance_many(n - 250, lambda k: _inputs(250 + k, sim))
-    got = np.vstack([batch.states, rest.states])
+    batch = sim.advance(250, lambda k: _inputs(k, sim))
+    rest = sim.advance(n - 250, lambda k: _inputs(250 + k, sim), snapshots=False)
+    got = np.vstack([batch.records()['state'], rest.records()['state']])
     np.testing.assert_array_equal(got, np.array(states))
     assert sim.time_ns == ref.time_ns
     assert sim.snapshot() == ref.snapshot()
     assert sim.last_tick == ref.last_tick
-    times = np.concatenate([batch.times_ns(), rest.times_ns()])
-    rows = np.vstack([sim.snapshots(batch), sim.snapshots(rest)])
-    assert [snapshot_of_row(int(t), r) for t, r in zip(times, rows)] == snaps
+    assert np.isnan(rest.records()['tension']).all()  # not filled: asked for none
+    sim.fill(rest)
+    assert [batch.snapshot(k) for k in range(250)] + [rest.snapshot(k) for k in range(n - 250)] == snaps
     # The per-tick path goes on from where the batch stopped, as from its own.
     for s in (sim, ref):
         s.set_wind((3.0, 0.0, 0.0))
@@ -79,7 +79,7 @@ def test_stale_inputs_fall_as_they_do_tick_by_tick() -> None:
     """With timeouts, the batch sees commands fall to zero and the wind to calm at the same tick."""
     params = _params('wind.timeout:=0.3', 'wind.stale_policy:=zero', 'commands.timeout:=0.25')
     sim = Simulation(params)
-    held = sim.plan_ticks(600, lambda k: _inputs(k, sim))
+    held = sim.plan(600, lambda k: _inputs(k, sim))
     wind_zero = np.flatnonzero(~held.winds.any(axis=1))
     assert wind_zero.size == 0  # the wind comes every 0.05 s: never stale
     slew_hold = np.flatnonzero(held.modes[:, 0] == 0)
@@ -93,7 +93,7 @@ def test_divergence_is_refused_with_the_message_and_state_of_the_per_tick_path()
     sim = Simulation(params)
     before = sim.state
     with pytest.raises(DivergenceError, match=r'energy blow-up at t = 0\.01 s: .* spin 1e\+04 rad/s'):
-        sim.advance_many(10)
+        sim.advance(10)
     assert sim.time_ns == 0
     np.testing.assert_array_equal(sim.state, before)
 
@@ -104,28 +104,28 @@ def test_step_budget_is_the_per_tick_error() -> None:
     with pytest.raises(IntegrationError) as ref:
         Simulation(params).advance()
     with pytest.raises(IntegrationError) as got:
-        Simulation(params).advance_many(5)
+        Simulation(params).advance(5)
     assert str(got.value) == str(ref.value)
 
 
 @pytest.mark.parametrize('overrides', SETUPS)
-def test_the_live_path_equals_advance_and_snapshot_to_the_bit(overrides: tuple[str, ...]) -> None:
-    """advance_row: each tick's state, row and statistics are those of advance() and snapshot(); applied() with them."""
+def test_a_tick_with_the_applied_inputs_is_the_tick_with_the_held_ones(overrides: tuple[str, ...]) -> None:
+    """advance(applied=sim.applied()), the node's tick: the state, record and statistics of advance() and snapshot()."""
     params = _params(*overrides)
     ref, sim = Simulation(params), Simulation(params)
-    row = np.empty(SNAPSHOT_SIZE)
     for k in range(600):
         _inputs(k, ref)
         _inputs(k, sim)
         assert sim.applied() == ref.applied()
-        if k == 400:  # a parameter change between ticks: the live arrays follow it
+        if k == 400:  # a parameter change between ticks: the kernel's arrays follow it
             changed = _params(*overrides, 'integrator.rtol:=1e-5')
             ref.set_params(changed)
             sim.set_params(changed)
-        ref.advance(ref.applied())
-        assert sim.advance_row(row) is True
+        ref.advance()
+        ticks = sim.advance(applied=sim.applied())
+        assert ticks.first_not_finite == -1
         np.testing.assert_array_equal(sim.state, ref.state)
-        assert snapshot_of_row(sim.time_ns, row) == ref.snapshot() == sim.snapshot()
+        assert ticks.snapshot(0) == ref.snapshot() == sim.snapshot()
         assert sim.last_tick == ref.last_tick
         assert sim.joints == ref.joints
 
@@ -134,16 +134,15 @@ def test_applied_is_the_same_object_until_an_input_or_its_age_changes_it() -> No
     """applied() is looked at again when an input is set and when a held input comes of age, not each tick."""
     params = _params('commands.timeout:=0.25')
     sim = Simulation(params)
-    row = np.empty(SNAPSHOT_SIZE)
     first = sim.applied()
-    sim.advance_row(row)
+    sim.advance()
     assert sim.applied() is first
     sim.command_velocity('slew', 0.1)
     moving = sim.applied()
     assert moving is not first and moving.velocity[0] == 0.1
     ticks = 0
     while sim.applied().velocity[0] == 0.1:
-        sim.advance_row(row)
+        sim.advance()
         ticks += 1
     # Stale once older than 0.25 s: after 26 ticks of 0.01 s (an age of exactly 0.25 s is not stale).
     assert ticks == 26 and sim.applied().velocity[0] == 0.0
@@ -151,9 +150,8 @@ def test_applied_is_the_same_object_until_an_input_or_its_age_changes_it() -> No
     assert sim.applied().velocity[0] == 0.0
 
 
-def test_the_live_path_fails_as_advance_does() -> None:
-    """A divergence and a spent step budget: the same errors as advance(), the state left at the tick's start."""
-    row = np.empty(SNAPSHOT_SIZE)
+def test_a_block_fails_as_a_tick_does() -> None:
+    """A divergence and a spent step budget in the first tick of a block: advance()'s errors, the state unchanged."""
     for overrides, error in [(('initial.angular_velocity:=[0.0, 0.0, 10000.0]',), DivergenceError),
                              (('integrator.max_steps_per_tick:=1',), IntegrationError)]:
         params = _params(*overrides)
@@ -162,28 +160,28 @@ def test_the_live_path_fails_as_advance_does() -> None:
         sim = Simulation(params)
         before = sim.state
         with pytest.raises(error) as got:
-            sim.advance_row(row)
+            sim.advance(7)
         assert str(got.value) == str(ref.value)
         assert sim.time_ns == 0
         np.testing.assert_array_equal(sim.state, before)
 
 
-def test_a_failed_live_tick_leaves_no_step_behind(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A live tick that fails, then ~/reset: the next live tick starts as advance() does, to the last bit."""
+def test_a_failed_tick_leaves_no_step_behind(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A tick whose kernel call fails, then reset(): the next tick starts as a fresh simulation's does."""
     from crane_wind_sim.core import simulation
 
     params = _params('integrator.rtol:=1e-10', 'integrator.atol:=1e-12', 'initial.rope_angles:=[0.3, 0.2]')
     sim, ref = Simulation(params), Simulation(params)
-    row = np.empty(SNAPSHOT_SIZE)
     for _ in range(3):
-        sim.advance()  # a step to try first now held (shorter than a tick), not yet in the live arrays
-    assert 0.0 < sim._h < params.integrator.dt_ns * 1e-9  # the held step: what this is about
-    monkeypatch.setattr(simulation, 'live_tick', lambda *args: 2)  # the step budget ran out
+        sim.advance()  # a step to try first now held (shorter than a tick)
+    held_step = float(sim.snapshot_row()[simulation._STEP])
+    assert 0.0 < held_step < params.integrator.dt_ns * 1e-9  # the held step: what this is about
+    monkeypatch.setattr(simulation, 'run', lambda *args: 2)  # the step budget ran out
     with pytest.raises(IntegrationError):
-        sim.advance_row(row)
+        sim.advance()
     monkeypatch.undo()
     sim.reset()
     ref.advance()
-    sim.advance_row(row)
+    sim.advance()
     np.testing.assert_array_equal(sim.state, ref.state)
-    assert snapshot_of_row(sim.time_ns, row) == ref.snapshot()
+    assert sim.snapshot() == ref.snapshot()
