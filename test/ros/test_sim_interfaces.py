@@ -85,7 +85,10 @@ def test_a_harness_steps_pauses_resets_and_reads_the_load(monkeypatch: pytest.Mo
     r = np.array(quat_to_matrix(tuple(odom['orientation'])))
     np.testing.assert_allclose(after['linear'], r @ odom['linear'], rtol=0, atol=1e-12)  # odom: the load's frame
     np.testing.assert_allclose(after['angular'], r @ odom['angular'], rtol=0, atol=1e-12)
-    assert np.linalg.norm(after['linear']) > 1e-3  # the wind swings the load: the twist is tested
+    # The wind swings the load, so the twist compared above is not zero. The pause comes at any instant of
+    # the swing, near a turning point too, where the speed passes through zero (0.5 mm/s was seen): 1 um/s
+    # is far above the 1e-12 the frames are compared to.
+    assert np.linalg.norm(after['linear']) > 1e-6
 
     steps = out['simulate_10']
     assert (steps['accepted'], steps['status'], steps['result']) == (True, SUCCEEDED, OK)
