@@ -24,10 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from .core import JOINT_NAMES, Snapshot
+from .core import Snapshot
 from .core.jit import jit
-from .core.snapshot import columns as field_columns
-from .interface import INPUTS, body_velocity
+from .core.rotation import quat_to_matrix, to_body
+from .core.snapshot import FLOAT_OFFSET, empty_records, records
+from .interface import INPUTS, OUTPUTS, TYPESTORE, ZERO, Output, Part
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""
@@ -174,6 +175,72 @@ def _header(frame_id: str) -> _Layout:
     return _Layout(stamped=True).string(frame_id)
 
 
+NO_COLUMN = -1
+"""In row columns: a number that is always 0.0."""
+HALF_SLEW_SIN, HALF_SLEW_COS = -2, -3
+"""In TF_ROW_COLUMNS: sin and cos of half the slew angle (the boom tip frame's yaw, frames.yaw)."""
+
+
+def _columns(run: tuple[Any, ...]) -> tuple[int, ...]:
+    """Return the float columns of a record that a run of doubles (interface.Part) takes, NO_COLUMN for a zero."""
+    out: list[int] = []
+    for column in run:
+        if isinstance(column, str):
+            first, n = FLOAT_OFFSET[column]
+            out += range(first, first + n)
+        elif isinstance(column, tuple):
+            field, i = column
+            out.append(FLOAT_OFFSET[field][0] + i)
+        elif column == ZERO:
+            out.append(NO_COLUMN)
+        else:
+            msg = f'not a column of a run of doubles: {column!r}'
+            raise ValueError(msg)
+    return tuple(out)
+
+
+def row_columns(output: Output) -> tuple[tuple[int, ...], ...]:
+    """Return the record columns of each run of doubles of an output."""
+    return tuple(_columns(p.arg) for p in output.layout if p.kind in ('doubles', 'sequence'))
+
+
+def layout(output: Output, *, frame_id: str, load_frame_id: str) -> _Layout:
+    """Return the CDR layout of an output (interface.OUTPUTS) for these frame ids."""
+    frames = {'frame_id': frame_id, 'load_frame_id': load_frame_id, '': ''}
+    parts: tuple[Part, ...] = output.layout
+    out = _Layout(stamped=bool(parts) and parts[0].kind == 'header')
+    for part in parts:
+        if part.kind in ('header', 'string'):
+            out.string(frames[part.arg])
+        elif part.kind == 'strings':
+            out.strings(part.arg)
+        elif part.kind == 'doubles':
+            out.doubles(len(_columns(part.arg)))
+        elif part.kind == 'sequence':
+            n = len(_columns(part.arg))
+            out.uint32(n).doubles(n)
+        elif part.kind == 'zeros':
+            out.zeros(part.arg)
+        else:
+            msg = f'{output.name}: unknown layout part {part.kind!r}'
+            raise ValueError(msg)
+    return out
+
+
+ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {key: row_columns(o) for key, o in OUTPUTS.items()}
+"""Which record column (core/snapshot.py) fills each number of each run of doubles of an output."""
+
+
+def record_of(snap: Snapshot) -> np.ndarray:
+    """Return the record (a float row) of a snapshot: its fields by name, the body-frame velocity from them."""
+    row = empty_records(1)[0]
+    rec = records(row)
+    for name in Snapshot._fields[1:]:
+        rec[name] = getattr(snap, name)
+    rec['body_velocity'] = to_body(quat_to_matrix(snap.orientation), *snap.velocity)
+    return row
+
+
 class OutputEncoder:
     """The outputs' CDR bytes for fixed frame ids (see the module doc)."""
 
@@ -181,48 +248,26 @@ class OutputEncoder:
         """Work out every output's layout for these frame ids."""
         self.frame_id = frame_id
         self.load_frame_id = load_frame_id
-        self._layouts = {
-            'pose': _header(frame_id).doubles(7),
-            'odom': _header(frame_id).string(load_frame_id).doubles(7).zeros(36).doubles(6).zeros(36),
-            'bryant_angles': _header(frame_id).doubles(3),
-            'tension': _header(frame_id).doubles(3).zeros(3),
-            'joint_states': _header('').strings(JOINT_NAMES)
-            .uint32(4).doubles(4).uint32(4).doubles(4).uint32(4).doubles(4),
-            'boom_tip': _header(frame_id).doubles(3),
-            'wind': _header(frame_id).doubles(3),
-            'wind_force': _header(frame_id).doubles(3).zeros(3),
-            'effective_area': _Layout(stamped=False).doubles(1),
-        }
-        self._packers = {key: layout.packer() for key, layout in self._layouts.items()}
-        self._encoders = {key: layout.encoder() for key, layout in self._layouts.items()}
+        self._layouts = {key: layout(o, frame_id=frame_id, load_frame_id=load_frame_id) for key, o in OUTPUTS.items()}
+        self._packers = {key: lo.packer() for key, lo in self._layouts.items()}
+        self._encoders = {key: lo.encoder() for key, lo in self._layouts.items()}
 
     def encode(self, snap: Snapshot, key: str) -> bytes:
         """Return the CDR bytes of output key (an interface.OUTPUTS key) for a snapshot."""
-        t = snap.time_ns
-        if key in ('pose', 'odom'):
-            w, x, y, z = snap.orientation
-            pose = (*snap.position, x, y, z, w)
-            if key == 'pose':
-                return self._encoders[key](t, (pose,))
-            return self._encoders[key](t, (pose, (*body_velocity(snap), *snap.angular_velocity)))
-        if key == 'joint_states':
-            effort = (0.0, 0.0, 0.0, snap.tension)
-            return self._encoders[key](t, (snap.joint_positions, snap.joint_velocities, effort))
-        if key == 'effective_area':
-            return self._encoders[key](t, ((snap.effective_area,),))
-        return self._encoders[key](t, (_VECTORS[key](snap),))
-
+        row = record_of(snap).tolist()
+        runs = tuple(tuple(0.0 if c == NO_COLUMN else row[c] for c in cols) for cols in ROW_COLUMNS[key])
+        return self._encoders[key](snap.time_ns, runs)
 
     def pack_rows(self, key: str, times_ns: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """Return the CDR bytes of output key for snapshot rows (Simulation.advance), one message a row.
+        """Return the CDR bytes of output key for records (Simulation.advance's rows), one message a row.
 
         Row k's bytes are encode() of the snapshot of rows[k] at times_ns[k], byte for byte.
         """
         runs = []
-        for columns in ROW_COLUMNS[key]:
-            taken = rows[:, [max(c, 0) for c in columns]]
-            for i, c in enumerate(columns):
-                if c == ZERO:
+        for cols in ROW_COLUMNS[key]:
+            taken = rows[:, [max(c, 0) for c in cols]]
+            for i, c in enumerate(cols):
+                if c == NO_COLUMN:
                     taken[:, i] = 0.0
             runs.append(taken)
         return self._packers[key](times_ns, runs)
@@ -234,32 +279,22 @@ class OutputEncoder:
         """
         return RowPacker([*((self._layouts[key], ROW_COLUMNS[key]) for key in keys), *more])
 
+    def messages(self, snap: Snapshot) -> dict[str, Any]:
+        """Return every output of a snapshot as a rosbags message object (its CDR bytes read back)."""
+        return {key: TYPESTORE.deserialize_cdr(self.encode(snap, key), o.msgtype) for key, o in OUTPUTS.items()}
 
-ZERO = -1
-"""In ROW_COLUMNS: a number that is always 0.0."""
-HALF_SLEW_SIN, HALF_SLEW_COS = -2, -3
-"""In TF_ROW_COLUMNS: sin and cos of half the slew angle (the boom tip frame's yaw, frames.yaw)."""
-_POSITION, _ORIENTATION = field_columns('position'), field_columns('orientation')
-_POSE = (*_POSITION, *_ORIENTATION[1:], _ORIENTATION[0])
-ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {
-    'pose': (_POSE,),
-    'odom': (_POSE, (*field_columns('body_velocity'), *field_columns('angular_velocity'))),
-    'bryant_angles': (field_columns('bryant_angles'),),
-    'tension': (field_columns('rope_force'),),
-    'joint_states': (field_columns('joint_positions'), field_columns('joint_velocities'),
-                     (ZERO, ZERO, ZERO, *field_columns('tension'))),
-    'boom_tip': (field_columns('boom_tip'),),
-    'wind': (field_columns('wind'),),
-    'wind_force': (field_columns('wind_force'),),
-    'effective_area': (field_columns('effective_area'),),
-}
-"""Which snapshot-row column (Simulation.advance) fills each number of each run of doubles of an output."""
+
+def output_messages(snap: Snapshot, *, frame_id: str = 'world', load_frame_id: str = 'load') -> dict[str, Any]:
+    """Return the output messages of a snapshot, keyed as OUTPUTS, stamped with its sim time (rosbags objects)."""
+    return OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id).messages(snap)
+
+
+_SLEW = FLOAT_OFFSET['joint_positions'][0]
 TF_ROW_COLUMNS: tuple[tuple[int, ...], ...] = (
-    (), (*field_columns('boom_tip'), ZERO, ZERO, HALF_SLEW_SIN, HALF_SLEW_COS),
+    (), (*_columns(('boom_tip',)), NO_COLUMN, NO_COLUMN, HALF_SLEW_SIN, HALF_SLEW_COS),
     (), ROW_COLUMNS['pose'][0],
 )
 """frames.dynamic_transforms in row columns: per transform its stamp (no column), then its numbers."""
-_SLEW = field_columns('joint_positions')[0]
 
 
 @jit
@@ -309,7 +344,7 @@ class RowPacker:
                     msg = f'a run of doubles at byte {offset} of a message is not 8-aligned'
                     raise ValueError(msg)
                 for i, c in enumerate(cols):
-                    if c != ZERO:
+                    if c != NO_COLUMN:
                         moves.append(((size + offset) // 8 + i, c))
             size += len(template)
         self._buffer = np.zeros(-(-size // 8), dtype=np.float64)
@@ -331,15 +366,6 @@ class RowPacker:
         for message, view in zip(self.messages, self._views):
             message[:] = view
         return self.messages
-
-_VECTORS: dict[str, Callable[[Snapshot], tuple[float, ...]]] = {
-    'bryant_angles': lambda s: s.bryant_angles,
-    'tension': lambda s: s.rope_force,
-    'boom_tip': lambda s: s.boom_tip,
-    'wind': lambda s: s.wind,
-    'wind_force': lambda s: s.wind_force,
-}
-
 
 class ClockPacker:
     """The CDR bytes of rosgraph_msgs/msg/Clock, packed into one bytearray that is kept (as RowPacker's)."""

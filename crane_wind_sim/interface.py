@@ -12,8 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .core import JOINT_NAMES, Applied, InputError, Simulation, Snapshot
-from .core.rotation import quat_to_matrix
+from .core import JOINT_NAMES, Applied, InputError, Simulation
 from .typestore import jazzy_typestore
 
 TYPESTORE = jazzy_typestore()
@@ -46,24 +45,83 @@ INPUTS: dict[str, Topic] = {
                       'four entries in joint order, velocity or position per `command_interface`'),
 }
 
-OUTPUTS: dict[str, Topic] = {
-    'pose': Topic('load/pose', 'geometry_msgs/msg/PoseStamped', 'output',
-                  "the load's centre of mass and orientation, in `frame_id`"),
-    'odom': Topic('load/odom', 'nav_msgs/msg/Odometry', 'output',
-                  "the same with the twist in the load's frame (`load_frame_id`)"),
-    'bryant_angles': Topic('load/bryant_angles', 'geometry_msgs/msg/Vector3Stamped', 'output',
-                           'Bryant angles (psi, theta, phi), rad'),
-    'tension': Topic('rope/tension', 'geometry_msgs/msg/WrenchStamped', 'output',
-                     "the rope's force on the load, world frame, N"),
-    'joint_states': Topic('joint_states', 'sensor_msgs/msg/JointState', 'output',
-                          'joint positions and velocities; the winch effort is the tension'),
-    'boom_tip': Topic('crane/boom_tip', 'geometry_msgs/msg/PointStamped', 'output', "the rope's upper end"),
-    'wind': Topic('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output',
-                  'the wind at the load (after the height profile)'),
-    'wind_force': Topic('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output', 'the wind force of eq. 14, N'),
-    'effective_area': Topic('load/effective_area', 'std_msgs/msg/Float64', 'output',
-                            'the area of eq. 15 across the wind, m^2'),
+class Part(NamedTuple):
+    """One part of an output message's CDR layout, in order (cdr.py builds the bytes from them).
+
+    kind 'header': the stamp and a frame id (arg 'frame_id', or '' for none); 'string': a frame id
+    (arg 'load_frame_id'); 'strings': constant strings (arg); 'doubles': a run of numbers, each a
+    column (arg); 'sequence': the same with its uint32 length before it; 'zeros': arg doubles of 0.0.
+    A column is a field of the TICK record (core/snapshot.py) taken whole, a (field, index) for
+    one of its numbers, or ZERO.
+    """
+
+    kind: str
+    arg: Any
+
+
+ZERO = 0.0
+"""In a run of doubles: a number that is always 0.0."""
+HEADER = Part('header', 'frame_id')
+XYZW = (('orientation', 1), ('orientation', 2), ('orientation', 3), ('orientation', 0))
+"""The orientation as geometry_msgs/Quaternion orders it (the record holds w, x, y, z)."""
+
+
+def doubles(*columns: Any) -> Part:
+    """Return a run of doubles of these columns."""
+    return Part('doubles', columns)
+
+
+def sequence(*columns: Any) -> Part:
+    """Return a sequence of doubles of these columns (a uint32 length, then the run)."""
+    return Part('sequence', columns)
+
+
+def zeros(n: int) -> Part:
+    """Return n doubles that are always 0.0."""
+    return Part('zeros', n)
+
+
+class Output(NamedTuple):
+    """An output of the node: its topic, type, QoS, meaning and CDR layout, in one record."""
+
+    name: str
+    """Name relative to the node's namespace."""
+    msgtype: str
+    qos: str
+    """As Topic.qos."""
+    meaning: str
+    """What it carries, for the interface table (docs/interface.md)."""
+    layout: tuple[Part, ...]
+    """The message's CDR layout, with the record fields each number comes from."""
+
+
+OUTPUTS: dict[str, Output] = {
+    'pose': Output('load/pose', 'geometry_msgs/msg/PoseStamped', 'output',
+                   "the load's centre of mass and orientation, in `frame_id`",
+                   (HEADER, doubles('position', *XYZW))),
+    'odom': Output('load/odom', 'nav_msgs/msg/Odometry', 'output',
+                   "the same with the twist in the load's frame (`load_frame_id`)",
+                   (HEADER, Part('string', 'load_frame_id'), doubles('position', *XYZW), zeros(36),
+                    doubles('body_velocity', 'angular_velocity'), zeros(36))),
+    'bryant_angles': Output('load/bryant_angles', 'geometry_msgs/msg/Vector3Stamped', 'output',
+                            'Bryant angles (psi, theta, phi), rad', (HEADER, doubles('bryant_angles'))),
+    'tension': Output('rope/tension', 'geometry_msgs/msg/WrenchStamped', 'output',
+                      "the rope's force on the load, world frame, N", (HEADER, doubles('rope_force'), zeros(3))),
+    'joint_states': Output('joint_states', 'sensor_msgs/msg/JointState', 'output',
+                           'joint positions and velocities; the winch effort is the tension',
+                           (Part('header', ''), Part('strings', JOINT_NAMES), sequence('joint_positions'),
+                            sequence('joint_velocities'), sequence(ZERO, ZERO, ZERO, 'tension'))),
+    'boom_tip': Output('crane/boom_tip', 'geometry_msgs/msg/PointStamped', 'output', "the rope's upper end",
+                       (HEADER, doubles('boom_tip'))),
+    'wind': Output('load/wind', 'geometry_msgs/msg/Vector3Stamped', 'output',
+                   'the wind at the load (after the height profile)', (HEADER, doubles('wind'))),
+    'wind_force': Output('load/wind_force', 'geometry_msgs/msg/WrenchStamped', 'output', 'the wind force of eq. 14, N',
+                         (HEADER, doubles('wind_force'), zeros(3))),
+    'effective_area': Output('load/effective_area', 'std_msgs/msg/Float64', 'output',
+                             'the area of eq. 15 across the wind, m^2', (doubles('effective_area'),)),
 }
+"""Every output, one record each: adding an output is one entry here (and, for a new quantity, its field in
+core/snapshot.py's record, filled by core/kernel.py)."""
 
 APPLIED: dict[str, Topic] = {
     'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied',
@@ -110,7 +168,7 @@ def input_key(topic: str, *, namespace: str = '/') -> str | None:
     return None
 
 
-# Outputs ------------------------------------------------------------------------------------
+# Message helpers --------------------------------------------------------------------------
 
 
 def _header(time_ns: int, frame_id: str) -> Any:
@@ -120,85 +178,6 @@ def _header(time_ns: int, frame_id: str) -> Any:
 
 def _vector3(v: Sequence[float]) -> Any:
     return _T['geometry_msgs/msg/Vector3'](x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def _point(v: Sequence[float]) -> Any:
-    return _T['geometry_msgs/msg/Point'](x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def _pose(snap: Snapshot) -> Any:
-    w, x, y, z = snap.orientation
-    return _T['geometry_msgs/msg/Pose'](
-        position=_point(snap.position),
-        orientation=_T['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w),
-    )
-
-
-def _wrench(force: Sequence[float]) -> Any:
-    return _T['geometry_msgs/msg/Wrench'](force=_vector3(force), torque=_vector3((0.0, 0.0, 0.0)))
-
-
-def _zero_covariance() -> np.ndarray:
-    return np.zeros(36, dtype=np.float64)
-
-
-def body_velocity(snap: Snapshot) -> tuple[float, float, float]:
-    """Return the load's velocity in its own frame (the odometry's twist), m/s."""
-    r = quat_to_matrix(snap.orientation)
-    v = snap.velocity
-    return (
-        r[0][0] * v[0] + r[1][0] * v[1] + r[2][0] * v[2],
-        r[0][1] * v[0] + r[1][1] * v[1] + r[2][1] * v[2],
-        r[0][2] * v[0] + r[1][2] * v[1] + r[2][2] * v[2],
-    )
-
-
-def output_messages(
-    snap: Snapshot, *, frame_id: str = 'world', load_frame_id: str = 'load'
-) -> dict[str, Any]:
-    """Return the output messages of a snapshot, keyed as OUTPUTS, stamped with its sim time.
-
-    Args:
-        snap: What the simulation shows.
-        frame_id: Frame of world-frame quantities.
-        load_frame_id: The load's frame (child frame of the odometry; its twist is in it).
-
-    Returns:
-        OUTPUTS key -> rosbags message object.
-    """
-    t = snap.time_ns
-    head = _header(t, frame_id)
-    v_body = body_velocity(snap)
-    pose = _pose(snap)
-    odom = _T['nav_msgs/msg/Odometry'](
-        header=head,
-        child_frame_id=load_frame_id,
-        pose=_T['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=_zero_covariance()),
-        twist=_T['geometry_msgs/msg/TwistWithCovariance'](
-            twist=_T['geometry_msgs/msg/Twist'](
-                linear=_vector3(v_body), angular=_vector3(snap.angular_velocity)
-            ),
-            covariance=_zero_covariance(),
-        ),
-    )
-    joints = _T['sensor_msgs/msg/JointState'](
-        header=_header(t, ''),
-        name=list(JOINT_NAMES),
-        position=np.array(snap.joint_positions, dtype=np.float64),
-        velocity=np.array(snap.joint_velocities, dtype=np.float64),
-        effort=np.array([0.0, 0.0, 0.0, snap.tension], dtype=np.float64),
-    )
-    return {
-        'pose': _T['geometry_msgs/msg/PoseStamped'](header=head, pose=pose),
-        'odom': odom,
-        'bryant_angles': _T['geometry_msgs/msg/Vector3Stamped'](header=head, vector=_vector3(snap.bryant_angles)),
-        'tension': _T['geometry_msgs/msg/WrenchStamped'](header=head, wrench=_wrench(snap.rope_force)),
-        'joint_states': joints,
-        'boom_tip': _T['geometry_msgs/msg/PointStamped'](header=head, point=_point(snap.boom_tip)),
-        'wind': _T['geometry_msgs/msg/Vector3Stamped'](header=head, vector=_vector3(snap.wind)),
-        'wind_force': _T['geometry_msgs/msg/WrenchStamped'](header=head, wrench=_wrench(snap.wind_force)),
-        'effective_area': _T['std_msgs/msg/Float64'](data=float(snap.effective_area)),
-    }
 
 
 # What the node applied -------------------------------------------------------------------

@@ -51,13 +51,13 @@ def _sha(data: bytes) -> str:
 
 
 def _cli(argv: list[str], *, tmp: Path) -> tuple[int, str]:
-    """Run crane-wind-sim in this process; return its exit code and stdout with tmp replaced."""
+    """Run crane-wind-sim in this process; return its exit code and stdout, tmp and the checkout's path replaced."""
     from crane_wind_sim import cli
 
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
         code = cli.main(argv)
-    return code, out.getvalue().replace(str(tmp), '<tmp>')
+    return code, out.getvalue().replace(str(tmp), '<tmp>').replace(str(ROOT), '<root>')
 
 
 SIMULATIONS: dict[str, list[str]] = {

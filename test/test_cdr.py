@@ -13,7 +13,8 @@ from crane_wind_sim import config, frames
 from crane_wind_sim.cdr import ClockPacker, InputEncoder, OutputEncoder, TfEncoder
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
 from crane_wind_sim.core.snapshot import empty_records, records
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, body_velocity, deserialize, output_messages, serialize
+from crane_wind_sim.interface import OUTPUTS, TYPESTORE, deserialize, serialize
+from test.reference_outputs import body_velocity, reference_messages
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -50,7 +51,7 @@ ascii_frames = st.text(alphabet=st.characters(min_codepoint=0, max_codepoint=127
 
 def _assert_same_bytes(snap: Snapshot, frame_id: str, load_frame_id: str) -> None:
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
-    msgs = output_messages(snap, frame_id=frame_id, load_frame_id=load_frame_id)
+    msgs = reference_messages(snap, frame_id=frame_id, load_frame_id=load_frame_id)
     assert set(msgs) == set(OUTPUTS)
     for key in OUTPUTS:
         assert encoder.encode(snap, key) == serialize(msgs[key]), key

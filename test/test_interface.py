@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from crane_wind_sim.cdr import output_messages
 from crane_wind_sim.core import JOINT_NAMES, InputError, SimParams, Simulation
 from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.interface import (
@@ -17,7 +18,6 @@ from crane_wind_sim.interface import (
     command_interfaces,
     deserialize,
     input_key,
-    output_messages,
     resolve,
     serialize,
 )

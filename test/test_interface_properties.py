@@ -9,8 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config
+from crane_wind_sim.cdr import output_messages
 from crane_wind_sim.core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation, Snapshot
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, apply_input, deserialize, output_messages, serialize
+from crane_wind_sim.interface import OUTPUTS, TYPESTORE, apply_input, deserialize, serialize
 
 T = TYPESTORE.types
 any_float = st.floats(allow_nan=True, allow_infinity=True)

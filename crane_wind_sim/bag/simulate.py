@@ -27,12 +27,12 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .. import config, markers
-from ..cdr import InputEncoder, OutputEncoder
+from ..cdr import InputEncoder, OutputEncoder, output_messages
 from ..core import Simulation, Snapshot
 from ..core.checks import number
 from ..core.jit import ENABLED as COMPILED
 from ..errors import SimulateError
-from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, output_messages, resolve
+from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
 from ..offline import InputMessage, batches, run
 from ..package import __version__
 from ..scenarios import DEFAULT_SCENARIO, SCENARIOS

@@ -33,7 +33,7 @@ from .crane import boom_tip
 from .jit import jit
 from .load import C_EXPONENT, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, derivatives, project
 from .params import SimParams
-from .rotation import matrix_to_bryant, quat_to_matrix
+from .rotation import matrix_to_bryant, quat_to_matrix, to_body
 from .snapshot import FLOAT_OFFSET, TICK_FLOATS
 from .stepper import make_integrator
 
@@ -273,11 +273,10 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     rec[R_CONSTRAINT] = dist - ends[9]
     slack = tension < 0.0 if setup[U_RIGID] != 0.0 else dist <= ends[9]
     rec[R_SLACK] = 1.0 if slack else 0.0
-    v0, v1, v2 = y[3], y[4], y[5]
-    # The velocity in the load's frame: R^T v.
-    rec[R_BODY_VELOCITY] = r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2
-    rec[R_BODY_VELOCITY + 1] = r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2
-    rec[R_BODY_VELOCITY + 2] = r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2
+    b0, b1, b2 = to_body(r, y[3], y[4], y[5])  # the velocity in the load's frame
+    rec[R_BODY_VELOCITY] = b0
+    rec[R_BODY_VELOCITY + 1] = b1
+    rec[R_BODY_VELOCITY + 2] = b2
     for i in range(rec.size):  # noqa: SIM110 - a loop numba compiles
         if not math.isfinite(rec[i]):
             return False

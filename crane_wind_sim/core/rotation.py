@@ -49,6 +49,16 @@ def quat_to_matrix(q: Quat) -> Mat3:
     )
 
 
+@jit
+def to_body(r: Mat3, v0: float, v1: float, v2: float) -> tuple[float, float, float]:
+    """Return the world vector (v0, v1, v2) in the body frame of rotation matrix r: R^T v."""
+    return (
+        r[0][0] * v0 + r[1][0] * v1 + r[2][0] * v2,
+        r[0][1] * v0 + r[1][1] * v1 + r[2][1] * v2,
+        r[0][2] * v0 + r[1][2] * v1 + r[2][2] * v2,
+    )
+
+
 def axis_angle_quat(axis: int, angle: float) -> Quat:
     """Return the quaternion of a rotation by angle (rad) about body axis 0, 1 or 2."""
     h = 0.5 * angle

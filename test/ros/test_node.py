@@ -11,7 +11,7 @@ import pytest
 from rclpy.parameter import Parameter
 from std_srvs.srv import SetBool, Trigger
 
-from crane_wind_sim import config, interface, offline
+from crane_wind_sim import cdr, config, interface, offline
 from crane_wind_sim.core import ParameterError, Simulation
 from crane_wind_sim.ros.diagnostics import Level
 from crane_wind_sim.ros.node import CraneSimNode
@@ -184,7 +184,7 @@ def test_lockstep_matches_offline_exactly(ros_domain_id: int) -> None:
     sim = Simulation(config.to_sim_params({}))
     offline.run(
         sim, inputs, duration_ns=ticks * DT_NS,
-        on_tick=lambda s: expected.append({k: interface.serialize(m) for k, m in interface.output_messages(s).items()}),
+        on_tick=lambda s: expected.append({k: interface.serialize(m) for k, m in cdr.output_messages(s).items()}),
     )
     with running(LOCKSTEP, ros_domain_id) as h:
         listen_outputs(h)
