@@ -199,8 +199,8 @@ def simulate(
         for t in INPUTS.values():
             writer.add_topic(resolve(t.name), t.msgtype,
                              qos=None if t.qos != 'sensor' else qos_profile(reliability='best_effort', depth=5))
-        for t in OUTPUTS.values():
-            writer.add_topic(resolve(t.name), t.msgtype)
+        for output in OUTPUTS.values():
+            writer.add_topic(resolve(output.name), output.msgtype)
         marks = _Markers(values, writer) if o.markers else None
         loop = _batched if o.batch and COMPILED else _per_tick
         loop(Simulation(params), inputs, values, writer, duration_ns, period, marks, progress, warn)

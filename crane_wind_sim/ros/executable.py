@@ -16,7 +16,7 @@ import shlex
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any, NamedTuple, TypeVar
 
 import rclpy
@@ -287,8 +287,9 @@ def simulator_usage() -> Usage:
     """Return what crane_sim --help tells: config.PARAMETERS and the topics of crane_wind_sim.interface."""
     from .. import interface, markers
 
-    groups = (('in', interface.INPUTS.values()), ('out', [*interface.OUTPUTS.values(), markers.TOPIC]),
-              ('applied', interface.APPLIED.values()))
+    groups: tuple[tuple[str, Iterable[interface.Topic | interface.Output]], ...] = (
+        ('in', interface.INPUTS.values()), ('out', [*interface.OUTPUTS.values(), markers.TOPIC]),
+        ('applied', interface.APPLIED.values()))
     return Usage(
         'crane_sim',
         f'The crane simulator: the crane and its load under wind, live (node name {config.NODE_NAME}).',

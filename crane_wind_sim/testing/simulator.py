@@ -205,8 +205,8 @@ class CraneSim:
         for t in interface.INPUTS.values():
             self._publisher(t.name, t.msgtype, wait=False)
         for key in o.outputs:
-            t = interface.OUTPUTS[key]
-            self.listen(t.name, t.msgtype, timeout=o.startup_timeout)
+            out = interface.OUTPUTS[key]
+            self.listen(out.name, out.msgtype, timeout=o.startup_timeout)
         if not o.lockstep:
             from rclpy.qos import QoSProfile, ReliabilityPolicy
             from rosgraph_msgs.msg import Clock
