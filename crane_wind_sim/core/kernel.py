@@ -16,6 +16,7 @@ makes one, WIND and JOINTS name its slices.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -77,6 +78,33 @@ U_DT, U_RTOL, U_ATOL, U_MAX_STEPS, U_MASS, U_JX, U_JY, U_JZ, U_BOUND = range(9)
 U_PIVOT_RADIUS, U_PIVOT_HEIGHT, U_TIP, U_RIGID, SETUP_SIZE = 9, 10, 11, 12, 13
 # out: what run() did: ticks done, the last tick's statistics, evaluations in all, where it failed.
 O_DONE, O_PIECES, O_ACCEPTED, O_REJECTED, O_EVALS, O_TOTAL, O_T, O_H, O_ERR, O_NOT_FINITE, OUT_SIZE = range(11)
+
+class Outcome(NamedTuple):
+    """What run() wrote into its out array, by name."""
+
+    done: int
+    """Ticks done."""
+    pieces: int
+    accepted: int
+    rejected: int
+    evaluations: int
+    """Of the last tick done."""
+    total: int
+    """Evaluations in all."""
+    t: float
+    h: float
+    error_ratio: float
+    """Where the integrator failed: time into the tick, step, error ratio."""
+    first_not_finite: int
+    """The first tick whose filled record holds a non-finite number, or -1."""
+
+    @classmethod
+    def of(cls, out: np.ndarray) -> Outcome:
+        """Return the outcome in run()'s out array."""
+        o = out.tolist()
+        return cls(int(o[O_DONE]), int(o[O_PIECES]), int(o[O_ACCEPTED]), int(o[O_REJECTED]), int(o[O_EVALS]),
+                   int(o[O_TOTAL]), o[O_T], o[O_H], o[O_ERR], int(o[O_NOT_FINITE]))
+
 
 DIVERGED = -1
 """run() status: the state went non-finite or passed the energy bound (divergence.check_state says which)."""

@@ -1,8 +1,9 @@
 """The kernel's tick with another integrator per piece: a reference to hold the compiled DOPRI5 against.
 
-Simulation(params, integrator=...) ticks here (benchmarks, the integrator's own tests): the same
-plans and pieces as kernel.tick, each piece integrated by the given Python integrator
-(stepper.Integrator), the state projected onto the rope constraint at the end.
+Simulation(params, integrator=...) ticks here (benchmarks, the integrator's own tests): run() is
+kernel.run's loop in Python, its tick() the same plans and pieces as kernel.tick, each piece
+integrated by the given Python integrator (stepper.Integrator), the state projected onto the rope
+constraint at the end.
 """
 
 from __future__ import annotations
@@ -13,9 +14,25 @@ import numpy as np
 
 from .actuator import POSITION, VELOCITY, Segment, advance, plan_to_position, plan_velocity, split_tick
 from .crane import boom_tip
-from .kernel import JOINTS, piece_rhs
+from .kernel import (
+    DIVERGED,
+    JOINTS,
+    O_ACCEPTED,
+    O_DONE,
+    O_EVALS,
+    O_NOT_FINITE,
+    O_PIECES,
+    O_REJECTED,
+    O_TOTAL,
+    U_BOUND,
+    WIND,
+    fill,
+    piece_rhs,
+    state_ok,
+)
 from .load import LoadModel, RopeEnds
 from .params import SimParams
+from .snapshot import FLOAT_OFFSET
 from .stepper import Integrator
 
 
@@ -71,3 +88,41 @@ def tick(
     y = model.project(y, RopeEnds(tip, vel, tip_acc, q_end[3], qd_end[3], acc[3]))
     return y, q_end, qd_end, acc, h, len(pieces), accepted, rejected, evaluations
 
+
+
+def _span(field: str) -> slice:
+    first, n = FLOAT_OFFSET[field]
+    return slice(first, first + n)
+
+
+_STATE, _Q, _QD, _QDD, _WIND = (_span(f) for f in ('state', 'joint_positions', 'joint_velocities',
+                                                    'joint_accelerations', 'applied_wind'))
+_STEP = FLOAT_OFFSET['step'][0]
+
+
+def run(integrate: Integrator, params: SimParams, model: LoadModel, start: np.ndarray, modes: np.ndarray,
+        values: np.ndarray, winds: np.ndarray, fills: np.ndarray, args: np.ndarray, setup: np.ndarray,
+        out: np.ndarray, records: np.ndarray, failed: np.ndarray) -> int:
+    """kernel.run with the reference integrator, tick by tick in Python (the same arguments and results)."""
+    out[O_DONE] = out[O_TOTAL] = 0
+    out[O_NOT_FINITE] = -1
+    prev = start
+    h = None if prev[_STEP] == 0.0 else float(prev[_STEP])
+    mass, (jx, jy, jz), bound = params.load.mass, model.inertia, setup[U_BOUND]
+    for k in range(winds.shape[0]):
+        args[WIND] = winds[k]
+        y, q, qd, acc, h_next, pieces, accepted, rejected, evals = tick(
+            integrate, params, model, prev[_STATE], prev[_Q].tolist(), prev[_QD].tolist(), h, modes[k].tolist(),
+            values[k].tolist(), args)
+        out[O_TOTAL] += evals
+        if not state_ok(y, mass, jx, jy, jz, bound):
+            failed[:] = y
+            return DIVERGED
+        rec = records[k]
+        rec[_STATE], rec[_Q], rec[_QD], rec[_QDD], rec[_STEP], rec[_WIND] = y, q, qd, acc, h_next, winds[k]
+        if fills[k] and not fill(rec, model.consts, setup) and out[O_NOT_FINITE] < 0:
+            out[O_NOT_FINITE] = k
+        out[O_PIECES], out[O_ACCEPTED], out[O_REJECTED], out[O_EVALS] = pieces, accepted, rejected, evals
+        out[O_DONE] = k + 1
+        prev, h = rec, h_next
+    return 0

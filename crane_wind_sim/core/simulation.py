@@ -19,44 +19,15 @@ from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
 from .errors import InputError, IntegrationError
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
-from .kernel import (
-    DIVERGED,
-    MIN_TIP_HEIGHT,
-    O_ACCEPTED,
-    O_DONE,
-    O_ERR,
-    O_EVALS,
-    O_H,
-    O_NOT_FINITE,
-    O_PIECES,
-    O_REJECTED,
-    O_T,
-    O_TOTAL,
-    OUT_SIZE,
-    R_APPLIED_WIND,
-    R_QDD,
-    WIND,
-    fill,
-    fill_rows,
-    piece_args,
-    run,
-    setup,
-    state_ok,
-)
+from .kernel import DIVERGED, MIN_TIP_HEIGHT, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
 from .load import STATE_SIZE, LoadModel, RopeEnds
 from .params import JOINT_NAMES, SimParams
-from .reference import tick as reference_tick
+from .reference import run as reference_run
 from .rotation import bryant_to_quat, quat_to_matrix
-from .snapshot import FLOAT_OFFSET, Snapshot, empty_records, records
+from .snapshot import Snapshot, empty_records, records
 from .stepper import Integrator, check, integrate
 
 Vec3 = tuple[float, float, float]
-
-
-_STATE = slice(FLOAT_OFFSET['state'][0], FLOAT_OFFSET['state'][0] + STATE_SIZE)
-_Q = slice(FLOAT_OFFSET['joint_positions'][0], FLOAT_OFFSET['joint_positions'][0] + 4)
-_QD = slice(FLOAT_OFFSET['joint_velocities'][0], FLOAT_OFFSET['joint_velocities'][0] + 4)
-_STEP = FLOAT_OFFSET['step'][0]
 
 
 class TickStats(NamedTuple):
@@ -128,7 +99,7 @@ class Simulation:
     @property
     def state(self) -> np.ndarray:
         """Return a copy of the load's state vector (see load.py)."""
-        return self._rec[_STATE].copy()
+        return records(self._rec)['state'].copy()
 
     @property
     def last_tick(self) -> TickStats:
@@ -138,7 +109,8 @@ class Simulation:
     @property
     def joints(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """Return the joint positions and velocities now, JOINT_NAMES order (rad, m, rad/s, m/s)."""
-        return tuple(self._rec[_Q].tolist()), tuple(self._rec[_QD].tolist())
+        rec = records(self._rec)
+        return tuple(rec['joint_positions'].tolist()), tuple(rec['joint_velocities'].tolist())
 
     @property
     def energy_bound(self) -> float:
@@ -192,14 +164,11 @@ class Simulation:
         y[0:3] = [hook[i] - rh[i] for i in range(3)]
         y[6:10] = quat
         y[10:13] = p.initial.angular_velocity
-        rec = empty_records(1)[0]
-        rec[_STATE] = self._model.project(y, ends)
-        rec[_Q] = q
-        rec[_QD] = 0.0
-        rec[R_QDD:R_QDD + 4] = 0.0
-        rec[_STEP] = 0.0
-        rec[R_APPLIED_WIND:R_APPLIED_WIND + 3] = 0.0
-        self._rec = rec
+        self._rec = empty_records(1)[0]
+        rec = records(self._rec)
+        rec['state'] = self._model.project(y, ends)
+        rec['joint_positions'] = q
+        rec['joint_velocities'] = rec['joint_accelerations'] = rec['step'] = rec['applied_wind'] = 0.0
 
     # Inputs ------------------------------------------------------------------------------
 
@@ -375,7 +344,7 @@ class Simulation:
     def snapshot_row(self) -> np.ndarray:
         """Return the record now as a float row (TICK_FLOATS,), filled (snapshot.py names its fields)."""
         if not self._ticked:  # before the first tick: at rest, with the inputs held now
-            self._rec[R_APPLIED_WIND:R_APPLIED_WIND + 3] = self._inputs.held(self._time_ns).wind
+            records(self._rec)['applied_wind'] = self._inputs.held(self._time_ns).wind
             self._filled = False
         if not self._filled:
             fill(self._rec, self._model.consts, self._setup)
@@ -396,67 +365,34 @@ class Simulation:
         n = winds.shape[0]
         rows = empty_records(n)
         out = self._out
-        out[O_DONE] = 0
+        out[:] = 0.0
         start = self._time_ns
         try:
             if self._integrate is integrate:
                 status = run(self._rec, modes, values, winds, fills, self._limits, self._args, self._model.consts,
                              self._setup, out, rows, self._failed)
             else:
-                status = self._run_reference(modes, values, winds, fills, rows)
+                status = reference_run(self._integrate, self._params, self._model, self._rec, modes, values, winds,
+                                       fills, self._args, self._setup, out, rows, self._failed)
         except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
             where = 'tick at' if n == 1 else 'ticks from'
             msg = f'the integrator divided by zero in the {where} t = {start * 1e-9:.6g} s'
             raise IntegrationError(msg) from None
-        done = int(out[O_DONE])
+        o = Outcome.of(out)
         dt_ns = self._params.integrator.dt_ns
-        if done:
-            self._rec = rows[done - 1].copy()
-            self._time_ns = start + done * dt_ns
-            self._stats = TickStats(int(out[O_PIECES]), int(out[O_ACCEPTED]), int(out[O_REJECTED]),
-                                    int(out[O_EVALS]))
+        if o.done:
+            self._rec = rows[o.done - 1].copy()
+            self._time_ns = start + o.done * dt_ns
+            self._stats = TickStats(o.pieces, o.accepted, o.rejected, o.evaluations)
             self._ticked = True
-            self._filled = bool(fills[done - 1])
+            self._filled = bool(fills[o.done - 1])
         if status != 0:
             time_s = self._time_ns * 1e-9
             if status == DIVERGED:
                 check_state(self._failed, self._params.load.mass, self._model.inertia, self._energy_bound,
                             (self._time_ns + dt_ns) * 1e-9)
             else:
-                check(status, time_s + out[O_T], out[O_H], out[O_ERR], self._params.integrator.max_steps_per_tick)
+                check(status, time_s + o.t, o.h, o.error_ratio, self._params.integrator.max_steps_per_tick)
             msg = f'tick status {status} at t = {time_s:.9g} s'  # what check and check_state raise for
             raise IntegrationError(msg)
-        return Ticks(start, dt_ns, rows, int(out[O_TOTAL]), int(out[O_NOT_FINITE]))
-
-    def _run_reference(self, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray,
-                       rows: np.ndarray) -> int:
-        """run() with the reference integrator per piece (reference.py), tick by tick in Python."""
-        out = self._out
-        out[O_DONE] = out[O_TOTAL] = 0
-        out[O_NOT_FINITE] = -1
-        prev = self._rec
-        h = None if prev[_STEP] == 0.0 else float(prev[_STEP])
-        mass, (jx, jy, jz), bound = self._params.load.mass, self._model.inertia, self._energy_bound
-        for k in range(winds.shape[0]):
-            self._args[WIND] = winds[k]
-            y, q, qd, acc, h_next, pieces, accepted, rejected, evals = reference_tick(
-                self._integrate, self._params, self._model, prev[_STATE], prev[_Q].tolist(), prev[_QD].tolist(),
-                h, modes[k].tolist(), values[k].tolist(), self._args)
-            out[O_TOTAL] += evals
-            if not state_ok(y, mass, jx, jy, jz, bound):
-                self._failed[:] = y
-                return DIVERGED
-            rec = rows[k]
-            rec[_STATE] = y
-            rec[_Q] = q
-            rec[_QD] = qd
-            rec[R_QDD:R_QDD + 4] = acc
-            rec[_STEP] = h_next
-            rec[R_APPLIED_WIND:R_APPLIED_WIND + 3] = winds[k]
-            if fills[k] and not fill(rec, self._model.consts, self._setup) and out[O_NOT_FINITE] < 0:
-                out[O_NOT_FINITE] = k
-            out[O_PIECES], out[O_ACCEPTED], out[O_REJECTED], out[O_EVALS] = pieces, accepted, rejected, evals
-            out[O_DONE] = k + 1
-            prev, h = rec, h_next
-        return 0
-
+        return Ticks(start, dt_ns, rows, o.total, o.first_not_finite)

@@ -10,6 +10,7 @@ import pytest
 
 from crane_wind_sim import config
 from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
+from crane_wind_sim.core.snapshot import records
 from crane_wind_sim.scenarios import SCENARIOS
 
 
@@ -174,7 +175,7 @@ def test_a_failed_tick_leaves_no_step_behind(monkeypatch: pytest.MonkeyPatch) ->
     sim, ref = Simulation(params), Simulation(params)
     for _ in range(3):
         sim.advance()  # a step to try first now held (shorter than a tick)
-    held_step = float(sim.snapshot_row()[simulation._STEP])
+    held_step = float(records(sim.snapshot_row())['step'])
     assert 0.0 < held_step < params.integrator.dt_ns * 1e-9  # the held step: what this is about
     monkeypatch.setattr(simulation, 'run', lambda *args: 2)  # the step budget ran out
     with pytest.raises(IntegrationError):
