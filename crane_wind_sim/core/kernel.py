@@ -342,9 +342,9 @@ def run(
         out[O_NOT_FINITE] is the first tick whose filled record holds a non-finite number, or -1.
     """
     n = winds.shape[0]
-    y = start[R_STATE:R_STATE + STATE_SIZE].copy()
-    q = start[R_Q:R_Q + 4].copy()
-    qd = start[R_QD:R_QD + 4].copy()
+    y = start[R_STATE:R_STATE + STATE_SIZE]  # read only: tick() makes new arrays
+    q = start[R_Q:R_Q + 4]
+    qd = start[R_QD:R_QD + 4]
     h = start[R_STEP]
     dt = setup[U_DT]
     rtol = setup[U_RTOL]

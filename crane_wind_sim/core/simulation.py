@@ -19,15 +19,19 @@ from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
 from .errors import InputError, IntegrationError
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
-from .kernel import DIVERGED, MIN_TIP_HEIGHT, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
+from .kernel import DIVERGED, MIN_TIP_HEIGHT, O_DONE, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
 from .load import STATE_SIZE, LoadModel, RopeEnds
 from .params import JOINT_NAMES, SimParams
 from .reference import run as reference_run
 from .rotation import bryant_to_quat, quat_to_matrix
-from .snapshot import Snapshot, empty_records, records
+from .snapshot import TICK_FLOATS, Snapshot, empty_records, records
 from .stepper import Integrator, check, integrate
 
 Vec3 = tuple[float, float, float]
+
+
+_FILL_ONE = np.ones(1, dtype=np.bool_)
+_FILL_ONE.flags.writeable = False
 
 
 class TickStats(NamedTuple):
@@ -311,22 +315,21 @@ class Simulation:
             IntegrationError: The integrator failed, or a DivergenceError; the simulation then
                 stands at the start of the failing tick, with the ticks before it done.
         """
-        if held is not None:
-            modes, values, winds = held
-            n = winds.shape[0]
-        elif applied is not None:
-            modes, values, winds = self._applied_arrays(applied, n)
-        elif n == 1 and before_tick is None:
-            modes, values, winds = self._applied_arrays(self.applied(), 1)
+        if applied is not None or (n == 1 and before_tick is None and held is None):
+            modes, values, winds = self._applied_arrays(self.applied() if applied is None else applied, n)
         else:
-            modes, values, winds = self.plan(n, before_tick)
+            modes, values, winds = self.plan(n, before_tick) if held is None else held
             n = winds.shape[0]
+            modes = np.ascontiguousarray(modes, dtype=np.int64)
+            values = np.ascontiguousarray(values, dtype=np.float64)
+            winds = np.ascontiguousarray(winds, dtype=np.float64)
         if isinstance(snapshots, np.ndarray):
             fills = np.ascontiguousarray(snapshots, dtype=np.bool_)
+            full = bool(fills.all())
         else:
-            fills = np.full(n, bool(snapshots))
-        return self._run(np.ascontiguousarray(modes, dtype=np.int64), np.ascontiguousarray(values, dtype=np.float64),
-                         np.ascontiguousarray(winds, dtype=np.float64), fills)
+            full = bool(snapshots)
+            fills = _FILL_ONE if n == 1 and full else np.full(n, full)
+        return self._run(modes, values, winds, fills, full)
 
     def fill(self, ticks: Ticks, which: np.ndarray | None = None) -> np.ndarray:
         """Fill what follows from the state of the given ticks' records (all by default); return those rows.
@@ -361,11 +364,11 @@ class Simulation:
             return one[1], one[2], one[3]
         return np.repeat(one[1], n, axis=0), np.repeat(one[2], n, axis=0), np.repeat(one[3], n, axis=0)
 
-    def _run(self, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray) -> Ticks:
+    def _run(self, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray, full: bool) -> Ticks:
         n = winds.shape[0]
-        rows = empty_records(n)
+        rows = np.empty((n, TICK_FLOATS)) if full else empty_records(n)  # a full fill writes every field
         out = self._out
-        out[:] = 0.0
+        out[O_DONE] = 0.0
         start = self._time_ns
         try:
             if self._integrate is integrate:
@@ -381,7 +384,7 @@ class Simulation:
         o = Outcome.of(out)
         dt_ns = self._params.integrator.dt_ns
         if o.done:
-            self._rec = rows[o.done - 1].copy()
+            self._rec = rows[o.done - 1]
             self._time_ns = start + o.done * dt_ns
             self._stats = TickStats(o.pieces, o.accepted, o.rejected, o.evaluations)
             self._ticked = True
