@@ -384,11 +384,12 @@ class Simulation:
         o = Outcome.of(out)
         dt_ns = self._params.integrator.dt_ns
         if o.done:
-            self._rec = rows[o.done - 1]
+            self._filled = bool(fills[o.done - 1])
+            # The last record is shared while filled; a copy otherwise, so that snapshot() fills its own.
+            self._rec = rows[o.done - 1] if self._filled else rows[o.done - 1].copy()
             self._time_ns = start + o.done * dt_ns
             self._stats = TickStats(o.pieces, o.accepted, o.rejected, o.evaluations)
             self._ticked = True
-            self._filled = bool(fills[o.done - 1])
         if status != 0:
             time_s = self._time_ns * 1e-9
             if status == DIVERGED:
