@@ -44,17 +44,32 @@ def _value(value: object) -> str:
     return f'{value!r}' if isinstance(value, str) else f'{value:g}' if isinstance(value, float) else str(value)
 
 
+def _range(s: config.ParamSpec) -> str:
+    """Return what a parameter takes: its choices, or its range ('(' where the simulator refuses the bound)."""
+    if s.choices:
+        return 'one of ' + ', '.join(s.choices)
+    low = None if s.low is None else _value(float(s.low))
+    high = None if s.high is None else _value(float(s.high))
+    if low is not None and high is not None:
+        text = f'{"(" if s.low_open else "["}{low}, {high}]'
+    elif low is not None:
+        text = f'{">" if s.low_open else ">="} {low}'
+    elif high is not None:
+        text = f'<= {high}'
+    else:
+        return ''
+    if s.smallest is not None:
+        text += f', {"" if s.low_open else "0 or "}at least {_value(s.smallest)}'
+    return text
+
+
 def parameters_table() -> str:
-    """Return the node's parameters as a markdown table."""
-    rows = ['| parameter | type | default | range | runtime | description |', '|---|---|---|---|---|---|']
+    """Return the node's parameters as a markdown table, from the schema (config.PARAMETERS)."""
+    rows = ['| parameter | type | unit | default | range | runtime | description |', '|---|---|---|---|---|---|---|']
+    defaults = config.defaults()
     for s in config.PARAMETERS:
-        if s.choices:
-            allowed = 'one of ' + ', '.join(s.choices)
-        elif s.low is not None or s.high is not None:
-            allowed = f'{"" if s.low is None else _value(float(s.low))} .. {"" if s.high is None else _value(float(s.high))}'
-        else:
-            allowed = ''
-        rows.append(f'| `{s.name}` | {s.kind} | `{_value(config.defaults()[s.name])}` | {allowed} |'
+        kind = s.kind if s.length is None else f'{s.kind}[{s.length}]'
+        rows.append(f'| `{s.name}` | {kind} | {s.unit} | `{_value(defaults[s.name])}` | {_range(s)} |'
                     f' {"no" if s.read_only else "yes"} | {s.description.replace("|", "/")} |')
     return '\n'.join(rows)
 

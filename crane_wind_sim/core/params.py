@@ -1,20 +1,25 @@
-"""Parameters of the simulation: frozen dataclasses in SI units, validated at construction."""
+"""Parameters of the simulation: frozen dataclasses in SI units, validated at construction.
+
+The records keep the attribute structure the core reads (params.crane.limits[j].max_velocity);
+their defaults and the checks of their fields come from the parameter schema (core/schema.py),
+where each parameter names its field. Only the rules between fields are written here.
+"""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import ClassVar, Literal
+from dataclasses import dataclass, field, fields
+from typing import Any, ClassVar
 
-from .checks import choice as _choice
-from .checks import finite as _finite
-from .checks import non_negative as _non_negative
-from .checks import positive as _positive
-from .checks import vector as _vector
+from . import schema
 from .errors import ParameterError
+from .schema import CORE_DEFAULTS as _D
+from .schema import JOINT_NAMES, AnemometerMount, RopeModel, StalePolicy, WindProfile, check_fields
 
-JOINT_NAMES: tuple[str, ...] = ('slew', 'telescope', 'luff', 'winch')
-"""The crane's joints, in the order used everywhere (positions, velocities, commands)."""
+__all__ = [
+    'JOINT_NAMES', 'AeroParams', 'CraneParams', 'InitialParams', 'InputParams', 'IntegratorParams',
+    'JointLimits', 'LoadParams', 'RopeParams', 'SimParams',
+]
 
 Vec3 = tuple[float, float, float]
 
@@ -33,27 +38,21 @@ class LoadParams:
             None means a homogeneous box m/12 (b^2+c^2, a^2+c^2, a^2+b^2).
     """
 
-    mass: float = 1200.0
-    size: Vec3 = (2.21, 0.85, 0.85)
-    hook_offset: Vec3 | None = None
-    drag_coefficient: float = 1.05
-    inertia: Vec3 | None = None
+    mass: float = _D['load.mass']
+    size: Vec3 = _D['load.size']
+    hook_offset: Vec3 | None = _D['load.hook_offset']
+    drag_coefficient: float = _D['load.drag_coefficient']
+    inertia: Vec3 | None = _D['load.inertia']
 
-    SMALLEST_MASS: ClassVar[float] = 1.0e-3
+    SMALLEST_MASS: ClassVar[float] = schema.SMALLEST_MASS
     """The lightest load, kg: below it the inverse mass matrix of the integrator overflows."""
 
     def __post_init__(self) -> None:
-        _positive('load.mass', self.mass)
-        if self.mass < self.SMALLEST_MASS:
-            msg = f'load.mass must be at least {self.SMALLEST_MASS:g} kg, got {self.mass!r}'
-            raise ParameterError(msg)
-        size = _vector('load.size', self.size, 3)
-        for i, v in enumerate(size):
-            _positive(f'load.size[{i}]', v)
-        object.__setattr__(self, 'size', size)
+        check_fields(self, 'load')
+        size = self.size
         if self.hook_offset is None:
             object.__setattr__(self, 'hook_offset', (0.0, 0.0, 0.5 * size[2]))
-        hook = _vector('load.hook_offset', self.hook_offset, 3)
+        hook: Vec3 = self.hook_offset  # type: ignore[assignment]  # set just above
         for i, (h, s) in enumerate(zip(hook, size)):
             if abs(h) > 0.5 * s * (1.0 + 1e-12):
                 msg = (
@@ -61,13 +60,6 @@ class LoadParams:
                     f'(half size {0.5 * s!r} m along that axis)'
                 )
                 raise ParameterError(msg)
-        object.__setattr__(self, 'hook_offset', hook)
-        _non_negative('load.drag_coefficient', self.drag_coefficient)
-        if self.inertia is not None:
-            inertia = _vector('load.inertia', self.inertia, 3)
-            for i, v in enumerate(inertia):
-                _positive(f'load.inertia[{i}]', v)
-            object.__setattr__(self, 'inertia', inertia)
         moments = self.principal_inertia
         if not all(math.isfinite(j) and j > 0.0 for j in moments):
             msg = (
@@ -97,16 +89,13 @@ class RopeParams:
         damping: Axial damping of the elastic rope, N s/m (acts only while taut).
     """
 
-    length: float = 3.0
-    model: Literal['rigid', 'elastic'] = 'rigid'
-    stiffness: float = 5.0e7
-    damping: float = 1.0e5
+    length: float = _D['rope.length']
+    model: RopeModel = _D['rope.model']
+    stiffness: float = _D['rope.stiffness']
+    damping: float = _D['rope.damping']
 
     def __post_init__(self) -> None:
-        _positive('rope.length', self.length)
-        _choice('rope.model', self.model, ('rigid', 'elastic'))
-        _positive('rope.stiffness', self.stiffness)
-        _non_negative('rope.damping', self.damping)
+        check_fields(self, 'rope')
 
 
 @dataclass(frozen=True)
@@ -123,20 +112,15 @@ class AeroParams:
         profile_exponent: Exponent of the power law, dimensionless.
     """
 
-    air_density: float = 1.225
-    relative_velocity: bool = False
-    profile: Literal['none', 'power_law'] = 'none'
-    anemometer_height: float = 10.0
-    profile_exponent: float = 0.14
-    anemometer_mount: Literal['boom_tip', 'fixed'] = 'boom_tip'
+    air_density: float = _D['aero.air_density']
+    relative_velocity: bool = _D['aero.relative_velocity']
+    profile: WindProfile = _D['aero.profile']
+    anemometer_height: float = _D['aero.anemometer_height']
+    profile_exponent: float = _D['aero.profile_exponent']
+    anemometer_mount: AnemometerMount = _D['aero.anemometer_mount']
 
     def __post_init__(self) -> None:
-        _non_negative('air.density', self.air_density)
-        object.__setattr__(self, 'relative_velocity', bool(self.relative_velocity))
-        _choice('wind.profile', self.profile, ('none', 'power_law'))
-        _choice('wind.anemometer_mount', self.anemometer_mount, ('boom_tip', 'fixed'))
-        _positive('wind.anemometer_height', self.anemometer_height)
-        _non_negative('wind.profile_exponent', self.profile_exponent)
+        check_fields(self, 'aero')
 
 
 @dataclass(frozen=True)
@@ -161,22 +145,19 @@ class JointLimits:
         Raises:
             ParameterError: A limit is not finite, not positive, or min > max.
         """
-        lo = _finite(f'joints.{name}.min', self.min)
-        hi = _finite(f'joints.{name}.max', self.max)
+        check_fields(self, f'crane.limits[{JOINT_NAMES.index(name)}]')
+        lo, hi = float(self.min), float(self.max)
         if lo > hi:
             msg = f'joints.{name}.min = {lo!r} is greater than joints.{name}.max = {hi!r}'
             raise ParameterError(msg)
-        _positive(f'joints.{name}.max_velocity', self.max_velocity)
-        _positive(f'joints.{name}.max_acceleration', self.max_acceleration)
 
 
 def _default_limits() -> tuple[JointLimits, JointLimits, JointLimits, JointLimits]:
-    return (
-        JointLimits(-1.0e6, 1.0e6, 0.3, 0.4),
-        JointLimits(4.0, 20.0, 0.2, 0.2),
-        JointLimits(0.0, 1.4, 0.05, 0.05),
-        JointLimits(0.1, 40.0, 0.3, 0.3),
-    )
+    def limits(i: int) -> JointLimits:
+        at: dict[str, Any] = {f.name: _D[f'crane.limits[{i}].{f.name}'] for f in fields(JointLimits)}
+        return JointLimits(**at)
+
+    return (limits(0), limits(1), limits(2), limits(3))
 
 
 @dataclass(frozen=True)
@@ -192,21 +173,17 @@ class CraneParams:
         limits: Limits of slew, telescope, luff, winch, in JOINT_NAMES order.
     """
 
-    pivot_radius: float = 1.25
-    pivot_height: float = 1.55
-    initial_slew: float = 0.5 * math.pi
-    initial_telescope: float = 8.0
-    initial_luff: float = math.radians(20.0)
+    pivot_radius: float = _D['crane.pivot_radius']
+    pivot_height: float = _D['crane.pivot_height']
+    initial_slew: float = _D['crane.initial_slew']
+    initial_telescope: float = _D['crane.initial_telescope']
+    initial_luff: float = _D['crane.initial_luff']
     limits: tuple[JointLimits, JointLimits, JointLimits, JointLimits] = field(
         default_factory=_default_limits
     )
 
     def __post_init__(self) -> None:
-        _non_negative('crane.pivot_radius', self.pivot_radius)
-        _finite('crane.pivot_height', self.pivot_height)
-        _finite('crane.initial.slew', self.initial_slew)
-        _finite('crane.initial.telescope', self.initial_telescope)
-        _finite('crane.initial.luff', self.initial_luff)
+        check_fields(self, 'crane')
         if len(self.limits) != len(JOINT_NAMES):
             msg = f'crane limits must name {len(JOINT_NAMES)} joints, got {len(self.limits)}'
             raise ParameterError(msg)
@@ -219,30 +196,22 @@ class InitialParams:
     """The load's initial state relative to the hanging equilibrium.
 
     Attributes:
-        rope_angles: Rope from vertical, (about world x, about world y), rad.
+        rope_angles: Rope from vertical, (theta_x, theta_y), rad: the rope is straight down turned
+            by theta_x about world x, then by theta_y about world y.
         bryant_angles: (Psi, theta, Phi) of the load, rad (R = Rx Ry Rz).
         angular_velocity: omega in the body frame, rad/s.
     """
 
-    rope_angles: tuple[float, float] = (0.0, 0.0)
-    bryant_angles: Vec3 = (0.0, 0.0, 0.0)
-    angular_velocity: Vec3 = (0.0, 0.0, 0.0)
+    rope_angles: tuple[float, float] = _D['initial.rope_angles']
+    bryant_angles: Vec3 = _D['initial.bryant_angles']
+    angular_velocity: Vec3 = _D['initial.angular_velocity']
 
     def __post_init__(self) -> None:
-        angles = _vector('initial.rope_angles', self.rope_angles, 2)
-        for i, v in enumerate(angles):
+        check_fields(self, 'initial')
+        for i, v in enumerate(self.rope_angles):
             if abs(v) >= 0.5 * math.pi:
                 msg = f'initial.rope_angles[{i}] = {v!r} rad must be below pi/2 in magnitude'
                 raise ParameterError(msg)
-        object.__setattr__(self, 'rope_angles', angles)
-        object.__setattr__(
-            self, 'bryant_angles', _vector('initial.bryant_angles', self.bryant_angles, 3)
-        )
-        object.__setattr__(
-            self,
-            'angular_velocity',
-            _vector('initial.angular_velocity', self.angular_velocity, 3),
-        )
 
 
 @dataclass(frozen=True)
@@ -256,33 +225,18 @@ class IntegratorParams:
         max_steps_per_tick: Step budget of one tick before it is declared failed.
     """
 
-    rate_hz: float = 100.0
-    rtol: float = 1.0e-8
-    atol: float = 1.0e-10
-    max_steps_per_tick: int = 10000
+    rate_hz: float = _D['integrator.rate_hz']
+    rtol: float = _D['integrator.rtol']
+    atol: float = _D['integrator.atol']
+    max_steps_per_tick: int = _D['integrator.max_steps_per_tick']
 
-    SMALLEST_RATE_HZ: ClassVar[float] = 1.0e-3
+    SMALLEST_RATE_HZ: ClassVar[float] = schema.SMALLEST_RATE_HZ
     """The lowest tick rate, Hz: a tick of 1000 s (smaller ones overflow the tick length in ns)."""
-    SMALLEST_TOLERANCE: ClassVar[float] = 1.0e-30
+    SMALLEST_TOLERANCE: ClassVar[float] = schema.SMALLEST_TOLERANCE
     """The smallest rtol and atol: below it the error norm divides by zero at a zero state."""
 
     def __post_init__(self) -> None:
-        _positive('rate_hz', self.rate_hz)
-        if self.rate_hz > 1.0e6:
-            msg = f'rate_hz must be at most 1e6, got {self.rate_hz!r}'
-            raise ParameterError(msg)
-        if self.rate_hz < self.SMALLEST_RATE_HZ:
-            msg = f'rate_hz must be at least {self.SMALLEST_RATE_HZ:g} Hz, got {self.rate_hz!r}'
-            raise ParameterError(msg)
-        _positive('integrator.rtol', self.rtol)
-        _positive('integrator.atol', self.atol)
-        for name, value in (('integrator.rtol', self.rtol), ('integrator.atol', self.atol)):
-            if value < self.SMALLEST_TOLERANCE:
-                msg = f'{name} must be at least {self.SMALLEST_TOLERANCE:g}, got {value!r}'
-                raise ParameterError(msg)
-        if int(self.max_steps_per_tick) < 1:
-            msg = f'integrator.max_steps_per_tick must be at least 1, got {self.max_steps_per_tick!r}'
-            raise ParameterError(msg)
+        check_fields(self, 'integrator')
 
     @property
     def dt_ns(self) -> int:
@@ -302,16 +256,13 @@ class InputParams:
         command_timeout: Age after which a velocity command falls to zero (dead man), s (0: never).
     """
 
-    wind_direction: float = 0.0
-    wind_timeout: float = 2.0
-    wind_stale_policy: Literal['hold', 'zero'] = 'hold'
-    command_timeout: float = 0.5
+    wind_direction: float = _D['inputs.wind_direction']
+    wind_timeout: float = _D['inputs.wind_timeout']
+    wind_stale_policy: StalePolicy = _D['inputs.wind_stale_policy']
+    command_timeout: float = _D['inputs.command_timeout']
 
     def __post_init__(self) -> None:
-        _finite('wind.direction', self.wind_direction)
-        _non_negative('wind.timeout', self.wind_timeout)
-        _choice('wind.stale_policy', self.wind_stale_policy, ('hold', 'zero'))
-        _non_negative('commands.timeout', self.command_timeout)
+        check_fields(self, 'inputs')
 
 
 @dataclass(frozen=True)
@@ -325,10 +276,10 @@ class SimParams:
     initial: InitialParams = field(default_factory=InitialParams)
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
     inputs: InputParams = field(default_factory=InputParams)
-    gravity: float = 9.81
+    gravity: float = _D['gravity']
 
     def __post_init__(self) -> None:
-        _positive('gravity', self.gravity)
+        check_fields(self, '')
         winch = self.crane.limits[3]
         if not winch.min <= self.rope.length <= winch.max:
             msg = (

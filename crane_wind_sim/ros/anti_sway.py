@@ -412,7 +412,8 @@ _DESCRIPTIONS = {
 
 
 PARAMETERS = tuple(
-    ParamSpec(name, 'string' if isinstance(default, str) else 'double', default, _DESCRIPTIONS[name], read_only=True)
+    ParamSpec(name=name, kind='string' if isinstance(default, str) else 'double', default=default,
+              description=_DESCRIPTIONS[name], read_only=True)
     for name, default in ControllerParams()._asdict().items()
 )
 """The node's parameters, as it declares them: ControllerParams' fields and defaults."""

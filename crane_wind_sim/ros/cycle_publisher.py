@@ -176,19 +176,24 @@ def command_schedule(
 
 
 PARAMETERS = (
-    ParamSpec('joints', 'string_array', [m.joint for m in PAPER_CYCLE], 'Joint of each move.', read_only=True),
-    ParamSpec('starts', 'double_array', [m.start for m in PAPER_CYCLE], 'Start of each move, s.', read_only=True),
-    ParamSpec('ends', 'double_array', [m.end for m in PAPER_CYCLE], 'End of each move (at rest), s.',
-              read_only=True),
-    ParamSpec('speeds', 'double_array', [m.speed for m in PAPER_CYCLE],
-              'Commanded speed of each move, rad/s or m/s (signed).', read_only=True),
-    ParamSpec('ramp', 'double', RAMP_S, 'The command ends this long before its move, s.', read_only=True),
-    ParamSpec('speed_scale', 'double', 1.0, 'Factor on every speed.', read_only=True),
-    ParamSpec('start_time', 'double', -1.0,
-              "Cycle t = 0 at this time of the node's clock, s; < 0: first clock reading.", read_only=True),
-    ParamSpec('rate_hz', 'double', DEFAULT_RATE_HZ, 'Command rate, Hz (node clock).', read_only=True),
-    ParamSpec('loop', 'bool', False, 'Repeat the cycle forever.', read_only=True),
-    ParamSpec('start_on_request', 'bool', False, 'Start at a call of ~/start.', read_only=True),
+    ParamSpec(name='joints', kind='string_array', default=[m.joint for m in PAPER_CYCLE],
+              description='Joint of each move.', read_only=True),
+    ParamSpec(name='starts', kind='double_array', default=[m.start for m in PAPER_CYCLE],
+              description='Start of each move, s.', read_only=True),
+    ParamSpec(name='ends', kind='double_array', default=[m.end for m in PAPER_CYCLE],
+              description='End of each move (at rest), s.', read_only=True),
+    ParamSpec(name='speeds', kind='double_array', default=[m.speed for m in PAPER_CYCLE],
+              description='Commanded speed of each move, rad/s or m/s (signed).', read_only=True),
+    ParamSpec(name='ramp', kind='double', default=RAMP_S,
+              description='The command ends this long before its move, s.', read_only=True),
+    ParamSpec(name='speed_scale', kind='double', default=1.0, description='Factor on every speed.', read_only=True),
+    ParamSpec(name='start_time', kind='double', default=-1.0,
+              description="Cycle t = 0 at this time of the node's clock, s; < 0: first clock reading.", read_only=True),
+    ParamSpec(name='rate_hz', kind='double', default=DEFAULT_RATE_HZ,
+              description='Command rate, Hz (node clock).', read_only=True),
+    ParamSpec(name='loop', kind='bool', default=False, description='Repeat the cycle forever.', read_only=True),
+    ParamSpec(name='start_on_request', kind='bool', default=False,
+              description='Start at a call of ~/start.', read_only=True),
 )
 """The node's parameters, as it declares them (the moves default to the paper's cycle)."""
 

@@ -35,10 +35,10 @@ from .executable import Usage, declare, run_node
 NODE_NAME = 'wind_publisher'
 DEFAULT_SOURCE = 'constant:speed=0'
 PARAMETERS = (
-    ParamSpec('source', 'string', DEFAULT_SOURCE,
-              'Wind spec: KIND[:KEY=VALUE,...] (see wind_spec.SPEC_HELP; crane-wind-sim simulate --help).',
+    ParamSpec(name='source', kind='string', default=DEFAULT_SOURCE,
+              description='Wind spec: KIND[:KEY=VALUE,...] (see wind_spec.SPEC_HELP; crane-wind-sim simulate --help).',
               read_only=True),
-    ParamSpec('frame_id', 'string', 'world', 'Frame of wind/velocity.', read_only=True),
+    ParamSpec(name='frame_id', kind='string', default='world', description='Frame of wind/velocity.', read_only=True),
 )
 """The node's parameters, as it declares them (use_sim_time is ROS's own)."""
 KEYS = ('wind_speed', 'wind_velocity')

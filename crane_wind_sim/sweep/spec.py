@@ -54,32 +54,37 @@ from .errors import SpecError
 ParamSpec = config.ParamSpec
 
 SWEEP_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('wind.mean', 'double', 0.0,
-              'Mean wind speed V at the anemometer, m/s, towards wind.direction.', low=0.0, high=100.0),
-    ParamSpec('wind.turbulence', 'string', 'none',
-              'IEC 61400-1 turbulence class of Kaimal turbulence about the mean, or none.',
+    ParamSpec(name='wind.mean', kind='double', default=0.0,
+              description='Mean wind speed V at the anemometer, m/s, towards wind.direction.', low=0.0, high=100.0),
+    ParamSpec(name='wind.turbulence', kind='string', default='none',
+              description='IEC 61400-1 turbulence class of Kaimal turbulence about the mean, or none.',
               choices=('none', *TURBULENCE_CLASSES)),
-    ParamSpec('wind.intensity', 'double', 0.0,
-              'Turbulence intensity I_ref instead of a class (0 = the class).', low=0.0, high=1.0),
-    ParamSpec('wind.seed', 'integer', -1,
-              "Seed of the turbulence (-1 = the run's seed).", low=-1, high=2**63 - 1),
-    ParamSpec('wind.components', 'integer', 1, 'Turbulent components: 1 (u) or 3 (u, v, w).', low=1, high=3),
-    ParamSpec('wind.record', 'string', '',
-              'A recorded wind instead of mean and turbulence: a TOA5 file or a CSV of time,speed or '
-              'time,u,v,w (relative to the spec).'),
-    ParamSpec('wind.record_start', 'double', 0.0,
-              'Time in the record at the start of the run, s.', low=0.0, high=1.0e9),
-    ParamSpec('wind.record_scale', 'double', 1.0, 'Factor on the recorded speeds.', low=0.0, high=100.0),
-    ParamSpec('wind.record_mode', 'string', 'speed',
-              "'speed' (the horizontal speed, along wind.direction) or 'vector' (the record's axes "
-              'turned so that its mean is along wind.direction).', choices=('speed', 'vector')),
-    ParamSpec('gust.amplitude', 'double', 0.0,
-              'V_gust of an IEC extreme operating gust added to the wind, m/s (peak +0.74 V_gust; 0 = none).',
+    ParamSpec(name='wind.intensity', kind='double', default=0.0,
+              description='Turbulence intensity I_ref instead of a class (0 = the class).', low=0.0, high=1.0),
+    ParamSpec(name='wind.seed', kind='integer', default=-1,
+              description="Seed of the turbulence (-1 = the run's seed).", low=-1, high=2**63 - 1),
+    ParamSpec(name='wind.components', kind='integer', default=1,
+              description='Turbulent components: 1 (u) or 3 (u, v, w).', low=1, high=3),
+    ParamSpec(name='wind.record', kind='string', default='',
+              description='A recorded wind instead of mean and turbulence: a TOA5 file or a CSV of time,speed or '
+                          'time,u,v,w (relative to the spec).'),
+    ParamSpec(name='wind.record_start', kind='double', default=0.0,
+              description='Time in the record at the start of the run, s.', low=0.0, high=1.0e9),
+    ParamSpec(name='wind.record_scale', kind='double', default=1.0,
+              description='Factor on the recorded speeds.', low=0.0, high=100.0),
+    ParamSpec(name='wind.record_mode', kind='string', default='speed',
+              description="'speed' (the horizontal speed, along wind.direction) or 'vector' (the record's axes "
+                          'turned so that its mean is along wind.direction).', choices=('speed', 'vector')),
+    ParamSpec(name='gust.amplitude', kind='double', default=0.0,
+              description='V_gust of an IEC extreme operating gust added to the wind, m/s '
+                          '(peak +0.74 V_gust; 0 = none).',
               low=0.0, high=100.0),
-    ParamSpec('gust.start', 'double', 0.0, 'When the gust begins, s.', low=-1.0e9, high=1.0e9),
-    ParamSpec('gust.period', 'double', EOG_PERIOD, 'Its period T, s.', low=1.0e-3, high=1.0e6),
-    ParamSpec('cycle.speed_factor', 'double', 1.0,
-              "Factor on the cycle's speeds (the joints' limits still clamp them).", low=0.0, high=100.0),
+    ParamSpec(name='gust.start', kind='double', default=0.0,
+              description='When the gust begins, s.', low=-1.0e9, high=1.0e9),
+    ParamSpec(name='gust.period', kind='double', default=EOG_PERIOD,
+              description='Its period T, s.', low=1.0e-3, high=1.0e6),
+    ParamSpec(name='cycle.speed_factor', kind='double', default=1.0,
+              description="Factor on the cycle's speeds (the joints' limits still clamp them).", low=0.0, high=100.0),
 )
 """Parameters of a sweep run that are not the node's: the wind, the gust and the cycle."""
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import typing
 
 import pytest
 
@@ -14,6 +16,7 @@ from crane_wind_sim.core import (
     ParameterError,
     RopeParams,
     SimParams,
+    schema,
 )
 
 
@@ -88,3 +91,52 @@ def test_rate_refused() -> None:
         IntegratorParams(rate_hz=0.0)
     with pytest.raises(ParameterError, match=r'rate_hz must be finite, got nan'):
         IntegratorParams(rate_hz=math.nan)
+
+
+def _fields(cls: type, path: str) -> list[str]:
+    """Return the attribute paths of a SimParams record's leaf fields (the limits by index)."""
+    out = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        at = f'{path}.{f.name}' if path else f.name
+        hint = hints[f.name]
+        if dataclasses.is_dataclass(hint):
+            out += _fields(hint, at)
+        elif typing.get_origin(hint) is tuple and all(dataclasses.is_dataclass(a) for a in typing.get_args(hint)):
+            for i, arg in enumerate(typing.get_args(hint)):
+                out += _fields(arg, f'{at}[{i}]')
+        else:
+            out.append(at)
+    return out
+
+
+def test_every_field_of_the_core_is_a_parameter_of_the_schema() -> None:
+    """Each leaf field of SimParams is the target of one parameter, and each target is a field."""
+    assert sorted(_fields(SimParams, '')) == sorted(schema.BY_TARGET)
+    assert len(schema.BY_TARGET) == len([s for s in schema.PARAMETERS if s.target is not None])
+
+
+def test_the_records_default_to_the_schema() -> None:
+    """A record's default is its parameter's default as the core takes it ([] = None, lists as tuples)."""
+    p = SimParams()
+    assert p.aero.air_density == schema.SPECS['air.density'].default
+    assert p.crane.limits[3].max_velocity == schema.SPECS['joints.winch.max_velocity'].default
+    assert p.initial.rope_angles == tuple(schema.SPECS['initial.rope_angles'].default)
+    assert LoadParams.__dataclass_fields__['inertia'].default is None
+
+
+@pytest.mark.parametrize(
+    ('make', 'match'),
+    [
+        (lambda: IntegratorParams(rate_hz=2.0e6), r'rate_hz must be at most 1e6 Hz, got 2000000\.0'),
+        (lambda: IntegratorParams(rate_hz=1.0e-4), r'rate_hz must be at least 0\.001 Hz, got 0\.0001'),
+        (lambda: IntegratorParams(max_steps_per_tick=0), r'integrator\.max_steps_per_tick must be at least 1, got 0'),
+        (lambda: LoadParams(mass=1.0e-4), r'load\.mass must be at least 0\.001 kg, got 0\.0001'),
+        (lambda: RopeParams(damping=-1.0), r'rope\.damping must not be negative, got -1\.0'),
+        (lambda: CraneParams(pivot_height=-2000.0), r'crane\.pivot_height must be at least -1000 m, got -2000\.0'),
+    ],
+)
+def test_the_records_check_the_schemas_bounds(make: typing.Callable[[], object], match: str) -> None:
+    """The core refuses what the schema's bounds refuse, naming the parameter."""
+    with pytest.raises(ParameterError, match=match):
+        make()
