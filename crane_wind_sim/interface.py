@@ -14,6 +14,7 @@ import numpy as np
 
 from .core import JOINT_NAMES, Applied, InputError, Simulation, Snapshot
 from .core.rotation import quat_to_matrix
+from .core.schema import ROS_TYPES
 from .typestore import jazzy_typestore
 
 TYPESTORE = jazzy_typestore()
@@ -234,15 +235,12 @@ def applied_joints(msg: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
     return tuple(float(msg.velocity[i]) for i in order), tuple(float(msg.position[i]) for i in order)
 
 
-_PARAMETER_TYPES = {'bool': 1, 'integer': 2, 'double': 3, 'string': 4, 'double_array': 8, 'string_array': 9}
-_PARAMETER_FIELDS = {
-    1: 'bool_value', 2: 'integer_value', 3: 'double_value', 4: 'string_value',
-    6: 'bool_array_value', 7: 'integer_array_value', 8: 'double_array_value', 9: 'string_array_value',
-}
+_PARAMETER_FIELDS = {code: f'{kind}_value' for kind, code in ROS_TYPES.items() if kind != 'byte_array'}
+"""ParameterValue's field of each type code (a byte array is no simulator parameter's)."""
 
 
 def _parameter_value(kind: str, value: Any) -> Any:
-    code = _PARAMETER_TYPES[kind]
+    code = ROS_TYPES[kind]
     fields: dict[str, Any] = {
         'bool_value': False, 'integer_value': 0, 'double_value': 0.0, 'string_value': '',
         'byte_array_value': np.array([], dtype=np.uint8), 'bool_array_value': np.array([], dtype=np.bool_),

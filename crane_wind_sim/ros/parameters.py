@@ -1,4 +1,4 @@
-"""The node's ROS parameters: descriptors from config.PARAMETERS, start values, runtime checks."""
+"""The node's ROS parameters: descriptors from the schema (config.PARAMETERS), start values, runtime checks."""
 
 from __future__ import annotations
 
@@ -15,14 +15,8 @@ from ..core import ParameterError, SimParams
 from ..core.safety import LiftParams
 from .wind import Anemometer, parse_anemometers
 
-TYPES: dict[str, Parameter.Type] = {
-    'bool': Parameter.Type.BOOL,
-    'integer': Parameter.Type.INTEGER,
-    'double': Parameter.Type.DOUBLE,
-    'string': Parameter.Type.STRING,
-    'double_array': Parameter.Type.DOUBLE_ARRAY,
-    'string_array': Parameter.Type.STRING_ARRAY,
-}
+TYPES: dict[str, Parameter.Type] = {kind: Parameter.Type(code) for kind, code in config.ROS_TYPES.items()}
+"""rclpy's parameter type of each kind of config.ROS_TYPES (the one table of the type codes)."""
 
 
 def descriptor(spec: config.ParamSpec) -> ParameterDescriptor:
