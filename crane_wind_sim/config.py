@@ -316,7 +316,16 @@ def to_lift_params(values: Mapping[str, Any]) -> safety.LiftParams:
     )
 
 
+def _as_written(name: str, value: Any) -> Any:
+    spec = SPECS.get(name)
+    return list(value) if spec is not None and spec.kind.endswith('_array') else value
+
+
 def dump_param_file(values: Mapping[str, Any]) -> str:
-    """Return values as a ROS 2 parameter file for this node (flat dotted names, sorted)."""
-    params = {k: values[k] for k in sorted(values)}
+    """Return values as a ROS 2 parameter file for this node (flat dotted names, sorted).
+
+    A parameter of the schema is written as its type says (an array as a list, also from a tuple);
+    others (qos_overrides.*, use_sim_time) as given.
+    """
+    params = {k: _as_written(k, values[k]) for k in sorted(values)}
     return yaml.safe_dump({f'/**/{NODE_NAME}': {'ros__parameters': params}}, sort_keys=False)

@@ -108,3 +108,11 @@ def test_every_spec_has_a_description_and_default() -> None:
     for spec in config.PARAMETERS:
         assert spec.description
         assert config.check_value(spec.name, spec.default) == spec.default
+
+
+def test_dump_writes_arrays_as_their_type_says(tmp_path: Path) -> None:
+    """An array given as a tuple is written as a list (the schema's kind), and reads back."""
+    values = config.defaults()
+    values['load.size'] = (1.0, 2.0, 3.0)
+    path = _write(tmp_path, config.dump_param_file(values))
+    assert config.resolve([path])['load.size'] == [1.0, 2.0, 3.0]
