@@ -32,12 +32,12 @@ import numpy as np
 from scipy.optimize import root
 
 from .core.crane import boom_tip
-from .core.errors import InputError, ParameterError
 from .core.load import LoadModel
 from .core.params import JOINT_NAMES, SimParams
 from .core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
 from .core.simulation import A_Q, A_QD, A_QDD, A_WIND, joint_index, piece_args, piece_rhs
 from .core.swing import rope_angles, rope_direction
+from .errors import InputError, ParameterError
 
 Vec3 = tuple[float, float, float]
 

@@ -36,9 +36,9 @@ import numpy as np
 
 from . import config
 from .core import Snapshot
-from .core.errors import ParameterError
 from .core.params import IntegratorParams
 from .core.safety import PAPER_BANDS, paper_band
+from .errors import ParameterError
 from .interface import TYPESTORE, Topic
 
 Vec3 = tuple[float, float, float]

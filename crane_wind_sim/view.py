@@ -35,13 +35,12 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
 from . import config, frames
-from .bag.errors import BagError
 from .bag.record import NOT_WITH_ALL, default_topics, subscription_qos
 from .bag.runtime import install_stop_signals, log_line, message_class, restore_signals
-from .bag.typestore import jazzy_typestore
-from .errors import ViewError
+from .errors import BagError, ViewError
 from .interface import resolve
 from .markers import TOPIC as MARKERS_TOPIC
+from .typestore import jazzy_typestore
 
 DEFAULT_PORT = 8765
 """Foxglove's default port: the app's *Open connection* proposes ws://localhost:8765."""

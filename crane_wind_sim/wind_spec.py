@@ -15,7 +15,6 @@ import numpy as np
 import numpy.typing as npt
 
 from .core.checks import NumberError, number
-from .core.errors import InputError, ParameterError
 from .core.wind import (
     Constant,
     ExtremeOperatingGust,
@@ -28,6 +27,7 @@ from .core.wind import (
     to_world,
     turbulence_intensity,
 )
+from .errors import InputError, ParameterError
 from .interface import TYPESTORE
 from .offline import InputMessage
 from .wind_data import read_toa5

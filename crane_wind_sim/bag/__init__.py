@@ -6,7 +6,8 @@ Recording, playing and validating need rclpy or the simulator and live in their 
 
 from __future__ import annotations
 
-from .errors import BagError
+from ..errors import BagError
+from ..typestore import jazzy_typestore
 from .qos import DEFAULT_QOS, qos_profile
 from .reader import (
     BagInfo,
@@ -19,7 +20,6 @@ from .reader import (
     read_messages,
     read_raw,
 )
-from .typestore import jazzy_typestore
 from .writer import STATE_KEY, BagWriter, Storage
 
 __all__ = [

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core import JOINT_NAMES
 from ..core.rotation import quat_to_bryant
-from .errors import BagError
+from ..errors import BagError
 
 DEFAULT_TOLERANCE_PCT = 1.0
 """Default pass limit: each quantity's maximum error, percent of its scale."""

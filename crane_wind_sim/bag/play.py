@@ -55,9 +55,8 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
 from ..core.checks import NumberError, number
-from ..errors import one_line
+from ..errors import BagError, one_line
 from ..interface import OUTPUTS, input_topics, resolve
-from .errors import BagError
 from .reader import bag_info, read_messages, read_raw
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
 

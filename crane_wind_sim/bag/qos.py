@@ -15,8 +15,7 @@ from rosbags.interfaces import (
 )
 from rosbags.rosbag2.metadata import dump_qos_v9
 
-from ..errors import one_line
-from .errors import BagError
+from ..errors import BagError, one_line
 
 if TYPE_CHECKING:
     from collections.abc import Sequence

@@ -14,9 +14,8 @@ from rosbags.highlevel import AnyReader
 from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader
 
-from ..errors import one_line
-from .errors import BagError
-from .typestore import jazzy_typestore
+from ..errors import BagError, one_line
+from ..typestore import jazzy_typestore
 from .writer import STATE_KEY, STATE_RECORDING, is_being_written
 
 if TYPE_CHECKING:

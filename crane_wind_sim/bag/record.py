@@ -68,13 +68,12 @@ from rosgraph_msgs.msg import Clock
 
 from .. import config
 from ..core.checks import NumberError, number
-from ..errors import one_line
+from ..errors import BagError, one_line
 from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
 from ..package import __version__
-from .errors import BagError
+from ..typestore import jazzy_typestore
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
-from .typestore import jazzy_typestore
 from .writer import BagWriter
 
 if TYPE_CHECKING:

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import yaml
 from rosbags.rosbag2.storage_mcap import decompress
 
-from .errors import BagError
+from ..errors import BagError
 from .keys import RECOVERED_KEY
 from .writer import STATE_KEY, STATE_RECORDING, BagWriter, is_being_written
 

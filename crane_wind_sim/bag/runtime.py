@@ -8,8 +8,8 @@ import sys
 import threading
 from typing import Any
 
+from ..errors import BagError
 from ..process import stop_signals
-from .errors import BagError
 
 PROG = 'crane-wind-sim'
 

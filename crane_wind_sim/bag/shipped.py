@@ -28,11 +28,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..interface import INPUTS, OUTPUTS, resolve
+from ..typestore import jazzy_typestore
 from ..wind_data import read_toa5
 from .keys import SOURCE_KEY
 from .qos import dump_qos, qos_profile
 from .reader import bag_info, read_raw
-from .typestore import jazzy_typestore
 from .writer import BagWriter
 
 if TYPE_CHECKING:

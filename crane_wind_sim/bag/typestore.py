@@ -1,4 +1,8 @@
-"""The ROS 2 Jazzy message types that bags are written and read with (crane_wind_sim.typestore)."""
+"""Re-export of crane_wind_sim.typestore.jazzy_typestore, kept only for the importer being rewritten.
+
+Import from crane_wind_sim.typestore. Still importing this module: bag/simulate.py; the module goes
+when it imports crane_wind_sim.typestore.
+"""
 
 from __future__ import annotations
 

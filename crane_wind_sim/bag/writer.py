@@ -18,10 +18,9 @@ from rosbags.rosbag2.metadata import dump_qos_v9
 from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
-from ..errors import one_line
-from .errors import BagError
+from ..errors import BagError, one_line
+from ..typestore import jazzy_typestore
 from .qos import DEFAULT_QOS, parse_qos
-from .typestore import jazzy_typestore
 
 if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..core import JOINT_NAMES
-from ..core.errors import InputError
+from ..errors import InputError
 
 
 @dataclass(frozen=True)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import DivergenceError, InputError, IntegrationError, ParameterError
+from ..errors import DivergenceError, InputError, IntegrationError, ParameterError
 from .params import (
     JOINT_NAMES,
     AeroParams,

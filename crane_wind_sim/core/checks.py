@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 
 def finite(name: str, value: float) -> float:

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from .errors import DivergenceError
+from ..errors import DivergenceError
 from .params import SimParams
 
 SPEED_MARGIN = 2.0

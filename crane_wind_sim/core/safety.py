@@ -30,9 +30,9 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import ParameterError
 from .checks import non_negative as _non_negative
 from .checks import positive as _positive
-from .errors import ParameterError
 from .wind import GUST_WINDOW, rolling_mean
 
 NORMAL_LIMIT = 10.0

@@ -14,7 +14,7 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from .errors import DivergenceError, IntegrationError
+from ..errors import DivergenceError, IntegrationError
 from .jit import is_compiled, jit
 
 # Butcher tableau of Dormand & Prince (1980), 5th-order solution with 4th-order embedded.

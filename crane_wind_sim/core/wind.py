@@ -35,11 +35,11 @@ from typing import NamedTuple, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import InputError, ParameterError
 from .aero import profile_factor
 from .checks import finite as _finite
 from .checks import non_negative as _non_negative
 from .checks import positive as _positive
-from .errors import InputError, ParameterError
 
 Vec3 = tuple[float, float, float]
 

@@ -8,7 +8,7 @@ journal, the table (results.py), a summary (summary.py) and the plots (plots.py)
 
 from __future__ import annotations
 
-from .errors import SpecError, SweepError
+from ..errors import SpecError, SweepError
 from .execute import SweepSummary, run_sweep
 from .metrics import METRICS
 from .runs import RunDef, run_def, run_defs, run_seed

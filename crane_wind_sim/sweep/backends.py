@@ -25,9 +25,9 @@ import time
 from collections.abc import Iterable
 from typing import Any, Protocol
 
+from ..errors import SweepError
 from ..package import __version__
 from ..process import die_with_parent
-from .errors import SweepError
 from .runs import RunDef
 from .simulate import RunResult, execute_run, warm_up
 from .spec import SweepSpec

@@ -15,8 +15,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any, NamedTuple
 
+from ..errors import SweepError
 from .backends import make_backend
-from .errors import SweepError
 from .results import JOURNAL, LOCK, TABLE, Journal, read_manifest_digest, row, write_manifest, write_table
 from .runs import RunDef, describe, run_def, run_seed
 from .simulate import RunResult

@@ -22,7 +22,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
-from .errors import SweepError
+from ..errors import SweepError
 from .metrics import METRICS
 from .runs import RunDef
 from .simulate import RunResult

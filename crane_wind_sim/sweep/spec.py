@@ -45,11 +45,10 @@ import yaml
 from .. import config
 from ..control.cycle import PAPER_CYCLE, RAMP_S, Move
 from ..core.checks import NumberError, number
-from ..core.errors import ParameterError
 from ..core.params import JOINT_NAMES
 from ..core.wind import EOG_PERIOD, TURBULENCE_CLASSES
+from ..errors import ParameterError, SpecError
 from ..scenarios import SCENARIOS
-from .errors import SpecError
 
 ParamSpec = config.ParamSpec
 

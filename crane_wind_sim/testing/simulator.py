@@ -659,7 +659,7 @@ class CraneSim:
         # A subscription shows in the graph before its end has matched the publishers, and what
         # is published before that is lost to it: wait until the recorder has written a message
         # of the kit (the handshake topic) and, from a subprocess, of the node (its /diagnostics).
-        from ..bag.typestore import jazzy_typestore
+        from ..typestore import jazzy_typestore
 
         mark = jazzy_typestore().types['std_msgs/msg/String'](data=f'recording {path}')
         handshake = self._publisher(RECORD_MARK_TOPIC, 'std_msgs/msg/String', wait=True)

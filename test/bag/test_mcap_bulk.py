@@ -9,7 +9,7 @@ import pytest
 from mcap.reader import make_reader
 
 from crane_wind_sim.bag import BagWriter, read_raw
-from crane_wind_sim.bag.errors import BagError
+from crane_wind_sim.errors import BagError
 
 TOPICS = {'/a': 'geometry_msgs/msg/Vector3Stamped', '/b': 'std_msgs/msg/Float64', '/c': 'std_msgs/msg/String'}
 

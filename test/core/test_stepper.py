@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from crane_wind_sim.core.errors import IntegrationError
 from crane_wind_sim.core.stepper import integrate
+from crane_wind_sim.errors import IntegrationError
 
 
 def _oscillator(t: float, y: np.ndarray) -> np.ndarray:
