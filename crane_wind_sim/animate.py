@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import config, markers
+from . import config, markers, stamps
 from .bag import BagError, read_custom_data, read_messages
 from .bag.keys import PARAMS_KEY
 from .core import ParameterError, Snapshot
@@ -109,7 +109,7 @@ def bag_values(bag: Path) -> tuple[dict[str, Any], bool]:
 
 
 def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+    return stamps.stamp_ns(msg.header.stamp)
 
 
 class _Series(NamedTuple):

@@ -42,6 +42,7 @@ from .core.simulation import (
     S_WIND_FORCE,
 )
 from .interface import INPUTS, body_velocity
+from .stamps import NS_PER_S, split
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""
@@ -133,7 +134,7 @@ class _Layout:
         tail = consts[-1]
 
         def encode(time_ns: int, values: tuple[tuple[float, ...], ...]) -> bytes:
-            parts = [ENCAPSULATION + _STAMP.pack(*divmod(time_ns, 1_000_000_000))] if stamped else []
+            parts = [ENCAPSULATION + _STAMP.pack(*split(time_ns))] if stamped else []
             for (const, run), v in zip(pairs, values, strict=True):
                 parts.append(const)
                 parts.append(run.pack(*v))
@@ -170,7 +171,7 @@ class _Layout:
             out = np.empty(len(times_ns), dtype=dtype)
             out['encapsulation'] = np.void(ENCAPSULATION)
             if stamped:
-                sec, nanosec = np.divmod(np.asarray(times_ns, dtype=np.int64), 1_000_000_000)
+                sec, nanosec = np.divmod(np.asarray(times_ns, dtype=np.int64), NS_PER_S)
                 out['sec'] = sec
                 out['nanosec'] = nanosec
             for i in range(n_runs):
@@ -341,7 +342,7 @@ class RowPacker:
 
     def pack(self, time_ns: int, row: np.ndarray) -> list[bytearray]:
         """Write the messages of a snapshot row at time_ns into self.messages; return them."""
-        sec, nanosec = divmod(time_ns, 1_000_000_000)
+        sec, nanosec = split(time_ns)
         _scatter(row, sec, nanosec, self._buffer, self._u32, self._moves, self._stamps)
         for message, view in zip(self.messages, self._views):
             message[:] = view
@@ -365,7 +366,7 @@ class ClockPacker:
 
     def pack(self, time_ns: int) -> bytearray:
         """Write the clock at time_ns into self.message; return it."""
-        _STAMP.pack_into(self.message, len(ENCAPSULATION), *divmod(time_ns, 1_000_000_000))
+        _STAMP.pack_into(self.message, len(ENCAPSULATION), *split(time_ns))
         return self.message
 
 
@@ -400,7 +401,7 @@ class TfEncoder:
 
     def encode(self, time_ns: int, transforms: Sequence[tuple[float, ...]]) -> bytes:
         """Return the message's bytes: each transform stamped time_ns, one (x, y, z, qx, qy, qz, qw) a frame."""
-        stamp = divmod(time_ns, 1_000_000_000)
+        stamp = split(time_ns)
         if len(transforms) != len(self.frames):
             msg = f'{len(transforms)} transforms for {len(self.frames)} frames'
             raise ValueError(msg)

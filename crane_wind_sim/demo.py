@@ -46,6 +46,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from . import stamps
 from .bag.record import default_topics
 from .bag.shipped import CRANE_GUSTS_BAG
 from .control import PAPER_CYCLE
@@ -66,7 +67,6 @@ WIND_OFFSET_S = 510.0
 the offline paper-crane-cycle scenario is made from, gusts up to 18 m/s."""
 TAIL_S = 1.0
 """Sim time recorded after the cycle and the wind end, s."""
-_S = 1_000_000_000
 
 
 class DemoOptions(NamedTuple):
@@ -122,7 +122,7 @@ class _Probe:
         self.clock_ns: int | None = None
 
         def on_clock(msg: Any) -> None:
-            self.clock_ns = msg.clock.sec * _S + msg.clock.nanosec
+            self.clock_ns = stamps.stamp_ns(msg.clock)
 
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
         self.node.create_subscription(Clock, '/clock', on_clock, qos)
@@ -294,7 +294,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
         wait_for(lambda: probe.clock_ns is not None, spin, timeout=timeout, what='/clock')
         assert probe.clock_ns is not None
         begin = probe.clock_ns
-        log(f'the working cycle and the wind start at t = {begin / _S:.2f} s of sim time; '
+        log(f'the working cycle and the wind start at t = {stamps.to_seconds(begin):.2f} s of sim time; '
             f'{duration:g} s of cycle at {rate:g}x real time')
         wall = 3.0 * duration / rate + timeout
         wait_for(lambda: procs['cycle_publisher'].returncode is not None, spin, timeout=wall,
@@ -303,7 +303,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
         for name in ('cycle_publisher', 'play'):
             if procs[name].returncode != 0:
                 procs[name].check()
-        end = (probe.clock_ns or begin) + round(TAIL_S * _S)
+        end = (probe.clock_ns or begin) + stamps.from_seconds(TAIL_S)
         wait_for(lambda: (probe.clock_ns or 0) >= end, spin, timeout=timeout, what='the last second of sim time')
         code = procs['record'].stop()
         if code != 0:

@@ -21,7 +21,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
-from . import config
+from . import config, stamps
 from .core import ParameterError, Snapshot
 from .interface import TYPESTORE
 
@@ -95,7 +95,7 @@ def static_transforms(hook_offset: Sequence[float]) -> tuple[Transform]:
 
 def tf_message(time_ns: int, frames: Sequence[tuple[str, str]], transforms: Sequence[Sequence[float]]) -> Any:
     """Return a tf2_msgs/msg/TFMessage (rosbags object) of transforms, each stamped time_ns."""
-    stamp = _T['builtin_interfaces/msg/Time'](sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000)
+    stamp = stamps.stamp(time_ns, _T['builtin_interfaces/msg/Time'])
     out = []
     for (parent, child), t in zip(frames, transforms, strict=True):
         x, y, z, qx, qy, qz, qw = (float(v) for v in t)

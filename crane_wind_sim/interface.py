@@ -12,6 +12,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from . import stamps
 from .core import JOINT_NAMES, Applied, InputError, Simulation, Snapshot
 from .core.rotation import quat_to_matrix
 from .typestore import jazzy_typestore
@@ -114,7 +115,7 @@ def input_key(topic: str, *, namespace: str = '/') -> str | None:
 
 
 def _header(time_ns: int, frame_id: str) -> Any:
-    stamp = _T['builtin_interfaces/msg/Time'](sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000)
+    stamp = stamps.stamp(time_ns, _T['builtin_interfaces/msg/Time'])
     return _T['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id)
 
 
@@ -274,7 +275,7 @@ def parameter_event(
         _T['rcl_interfaces/msg/Parameter'](name=name, value=_parameter_value(kind, value))
         for name, (kind, value) in values.items()
     ]
-    stamp = _T['builtin_interfaces/msg/Time'](sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000)
+    stamp = stamps.stamp(time_ns, _T['builtin_interfaces/msg/Time'])
     return _T['rcl_interfaces/msg/ParameterEvent'](
         stamp=stamp, node=node, new_parameters=params if first else [],
         changed_parameters=[] if first else params, deleted_parameters=[],

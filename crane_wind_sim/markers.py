@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from . import config
+from . import config, stamps
 from .core import Snapshot
 from .core.params import IntegratorParams
 from .core.safety import PAPER_BANDS, paper_band
@@ -178,7 +178,7 @@ def period_ns(rate_hz: float) -> int | None:
     if rate_hz < IntegratorParams.SMALLEST_RATE_HZ:
         msg = f'markers.rate_hz must be 0 (off) or at least {IntegratorParams.SMALLEST_RATE_HZ:g} Hz, got {rate_hz!r}'
         raise ParameterError(msg)
-    return max(1, round(1e9 / rate_hz))
+    return max(1, round(stamps.NS_PER_S / rate_hz))
 
 
 def due(time_ns: int, last_ns: int | None, period: int) -> bool:
@@ -293,7 +293,7 @@ def marker_array(snap: Snapshot, params: MarkerParams, *, level: int | None = No
     """
     t = snap.time_ns
     header = _T['std_msgs/msg/Header'](
-        stamp=_T['builtin_interfaces/msg/Time'](sec=t // 1_000_000_000, nanosec=t % 1_000_000_000),
+        stamp=stamps.stamp(t, _T['builtin_interfaces/msg/Time']),
         frame_id=params.frame_id,
     )
     size = params.load_size

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import stamps
 from .bag import BagError, read_messages
 from .interface import OUTPUTS, resolve
 
@@ -21,7 +22,7 @@ def _series(bag: Path) -> dict[str, np.ndarray]:
         msg = m.msg
         # The header stamp is the sim time; a bag recorded from the live node logs receive times.
         stamp = msg.header.stamp
-        t = stamp.sec * 1_000_000_000 + stamp.nanosec
+        t = stamps.stamp_ns(stamp)
         if key == 'pose':
             p = msg.pose.position
             rows[key].append((t, p.x, p.y, p.z))

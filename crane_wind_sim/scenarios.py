@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import stamps
 from .control.cycle import PAPER_CYCLE, Move, cycle_velocities
 from .core.params import JOINT_NAMES
 from .interface import INPUTS, TYPESTORE, resolve
@@ -21,7 +22,6 @@ from .resources import share_path
 from .wind_data import read_toa5
 
 _T = TYPESTORE.types
-_S = 1_000_000_000
 
 
 class Scenario(NamedTuple):
@@ -81,7 +81,7 @@ def wind_tunnel_inputs(duration: float = 20.0, rate_hz: float = 20.0) -> list[In
     for k in range(round(duration * rate_hz) + 1):
         t = k / rate_hz
         speed = 5.3 * min(t / 12.0, 1.0)
-        out.append(InputMessage(round(t * _S), 'wind_speed', _T['std_msgs/msg/Float64'](data=speed)))
+        out.append(InputMessage(stamps.from_seconds(t), 'wind_speed', _T['std_msgs/msg/Float64'](data=speed)))
     return out
 
 
@@ -95,14 +95,14 @@ def crane_cycle_commands(
         t = k / rate_hz
         vel = cycle_velocities(t, moves)
         header = _T['std_msgs/msg/Header'](
-            stamp=_T['builtin_interfaces/msg/Time'](sec=int(t), nanosec=round((t % 1) * _S)),
+            stamp=_T['builtin_interfaces/msg/Time'](sec=int(t), nanosec=round((t % 1) * stamps.NS_PER_S)),
             frame_id='',
         )
         msg = _T['sensor_msgs/msg/JointState'](
             header=header, name=names, position=np.zeros(0), velocity=np.array(vel),
             effort=np.zeros(0),
         )
-        out.append(InputMessage(round(t * _S), 'joint_commands', msg))
+        out.append(InputMessage(stamps.from_seconds(t), 'joint_commands', msg))
     return out
 
 
@@ -119,7 +119,7 @@ def crane_cycle_wind(toa5: str | Path, duration: float = 40.0) -> tuple[list[Inp
     gust = window & (t >= 10.0) & (t <= 30.0)
     scale = CRANE_WIND_PEAK / float(speed[gust].max())
     out = [
-        InputMessage(round(ti * _S), 'wind_speed', _T['std_msgs/msg/Float64'](data=float(scale * s)))
+        InputMessage(stamps.from_seconds(ti), 'wind_speed', _T['std_msgs/msg/Float64'](data=float(scale * s)))
         for ti, s in zip(t[window], speed[window])
     ]
     return out, scale

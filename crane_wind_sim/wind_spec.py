@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from . import stamps
 from .core.checks import NumberError, number
 from .core.wind import (
     Constant,
@@ -33,7 +34,6 @@ from .offline import InputMessage
 from .wind_data import read_toa5
 
 _T = TYPESTORE.types
-_S = 1_000_000_000
 
 SPEC_HELP = """\
 wind source spec (--wind, and the wind_publisher's parameter `source`):
@@ -280,7 +280,7 @@ def _message(key: str, time_ns: int, vector: tuple[float, float, float], frame_i
     x, y, z = vector
     if key == 'wind_speed':
         return _T['std_msgs/msg/Float64'](data=math.hypot(x, y))
-    stamp = _T['builtin_interfaces/msg/Time'](sec=time_ns // _S, nanosec=time_ns % _S)
+    stamp = stamps.stamp(time_ns, _T['builtin_interfaces/msg/Time'])
     return _T['geometry_msgs/msg/Vector3Stamped'](
         header=_T['std_msgs/msg/Header'](stamp=stamp, frame_id=frame_id),
         vector=_T['geometry_msgs/msg/Vector3'](x=x, y=y, z=z),

@@ -34,6 +34,7 @@ from crane_wind_sim.core.simulation import (
     snapshot_of_row,
 )
 from crane_wind_sim.interface import OUTPUTS, TYPESTORE, body_velocity, deserialize, output_messages, serialize
+from crane_wind_sim.stamps import stamp, stamp_ns
 
 # Any finite double: hypothesis draws huge, tiny, subnormal, zero and negative zero ones.
 finite = st.floats(allow_nan=False, allow_infinity=False)
@@ -102,7 +103,7 @@ def test_encoder_matches_rosbags_for_a_simulated_run() -> None:
         back = {key: deserialize(encoder.encode(snap, key), topic.msgtype) for key, topic in OUTPUTS.items()}
         for key, msg in back.items():
             if key != 'effective_area':
-                assert msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec == snap.time_ns, key
+                assert stamp_ns(msg.header.stamp) == snap.time_ns, key
                 assert msg.header.frame_id == ('' if key == 'joint_states' else 'map'), key
         p, q = back['pose'].pose.position, back['pose'].pose.orientation
         assert (p.x, p.y, p.z) == snap.position
@@ -167,7 +168,7 @@ def test_tf_encoder_matches_rosbags_for_any_frames_and_transforms(time_ns, case)
     back = deserialize(data, frames.TF_MSGTYPE)
     assert [(t.header.frame_id, t.child_frame_id) for t in back.transforms] == list(pairs)
     for t, values in zip(back.transforms, transforms, strict=True):
-        assert t.header.stamp.sec * 10**9 + t.header.stamp.nanosec == time_ns
+        assert stamp_ns(t.header.stamp) == time_ns
         v, q = t.transform.translation, t.transform.rotation
         assert (v.x, v.y, v.z, q.x, q.y, q.z, q.w) == values
 
@@ -275,7 +276,6 @@ def test_input_encoder_matches_rosbags(messages) -> None:
 def test_clock_packer_matches_rosbags(time_ns) -> None:
     """/clock's bytes, packed again into the same bytearray, are rosbags' serialisation of the Clock."""
     packer = ClockPacker()
-    clock = _T['rosgraph_msgs/msg/Clock'](clock=_T['builtin_interfaces/msg/Time'](
-        sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000))
+    clock = _T['rosgraph_msgs/msg/Clock'](clock=stamp(time_ns, _T['builtin_interfaces/msg/Time']))
     assert packer.pack(time_ns) is packer.message
     assert bytes(packer.message) == serialize(clock)

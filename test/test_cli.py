@@ -19,6 +19,7 @@ from crane_wind_sim.cli import PARAMS_KEY, main
 from crane_wind_sim.core import Simulation
 from crane_wind_sim.interface import OUTPUTS, TYPESTORE, resolve
 from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.stamps import stamp_ns
 
 T = TYPESTORE.types
 
@@ -49,7 +50,7 @@ def test_simulate_writes_a_self_describing_bag(tmp_path: Path, storage: str) -> 
         assert len(by_topic[resolve(t.name)]) == 50
     poses = by_topic['/load/pose']
     assert [m.time_ns for m in poses] == [20_000_000 * (k + 1) for k in range(50)]
-    assert all(m.msg.header.stamp.sec * 10**9 + m.msg.header.stamp.nanosec == m.time_ns for m in poses)
+    assert all(stamp_ns(m.msg.header.stamp) == m.time_ns for m in poses)
     assert [m.msg.data for m in by_topic['/wind/speed']] == [2.0, 4.0]
     # The wind applied at the load follows the input at its timestamp.
     wind = {m.time_ns: m.msg.vector.x for m in by_topic['/load/wind']}

@@ -21,6 +21,7 @@ from crane_wind_sim.interface import (
     resolve,
     serialize,
 )
+from crane_wind_sim.stamps import stamp_ns
 
 T = TYPESTORE.types
 
@@ -60,7 +61,7 @@ def test_output_messages_show_the_snapshot() -> None:
     assert set(msgs) == set(OUTPUTS)
     pose = msgs['pose']
     assert pose.header.frame_id == 'world'
-    assert pose.header.stamp.sec * 10**9 + pose.header.stamp.nanosec == snap.time_ns
+    assert stamp_ns(pose.header.stamp) == snap.time_ns
     assert (pose.pose.position.x, pose.pose.position.y, pose.pose.position.z) == snap.position
     q = pose.pose.orientation
     assert (q.w, q.x, q.y, q.z) == snap.orientation

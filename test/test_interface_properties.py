@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation, Snapshot
 from crane_wind_sim.interface import OUTPUTS, TYPESTORE, apply_input, deserialize, output_messages, serialize
+from crane_wind_sim.stamps import stamp_ns
 
 T = TYPESTORE.types
 any_float = st.floats(allow_nan=True, allow_infinity=True)
@@ -88,7 +89,7 @@ def test_output_messages_round_trip_cdr(snap) -> None:
         assert serialize(back) == serialize(msg)
         header = getattr(back, 'header', None)
         if header is not None:
-            assert header.stamp.sec * 10**9 + header.stamp.nanosec == snap.time_ns
+            assert stamp_ns(header.stamp) == snap.time_ns
 
 
 values = st.one_of(st.booleans(), st.integers(-10**6, 10**6), any_float, st.text(max_size=8),

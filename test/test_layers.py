@@ -4,9 +4,11 @@
     3  services   bag/, ros/, sweep/ (none of the three imports another), plot
     2  models     config (parameters), interface, cdr, markers, typestore (messages), offline (the
                   offline loop), scenarios, wind_data, wind_spec
-    1  physics    core/ (imports only itself), control/ (the controllers: only itself and the core)
-    0  base       errors (the error root), resources, package (the version and the environment's id),
-                  process (children that die with their parent, the stop signals)
+    1  physics    core/ (imports only itself, errors and stamps), control/ (the controllers: only
+                  itself, the core, errors and stamps)
+    0  base       errors (the error root), stamps (sim time: ns <-> stamps and seconds), resources,
+                  package (the version and the environment's id), process (children that die with
+                  their parent, the stop signals)
 
 The package's own ``__init__`` is the front door above them all: it registers the Gymnasium
 environment and hands out ``linearize`` on first use; nothing in the package imports it.
@@ -25,7 +27,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'crane_wind_sim'
 NAME = PACKAGE.name
 
 LAYERS: dict[str, int] = {
-    '': 5, 'errors': 0, 'resources': 0, 'package': 0, 'process': 0,
+    '': 5, 'errors': 0, 'stamps': 0, 'resources': 0, 'package': 0, 'process': 0,
     'core': 1, 'control': 1,
     'config': 2, 'interface': 2, 'cdr': 2, 'markers': 2, 'typestore': 2, 'offline': 2, 'scenarios': 2,
     'wind_data': 2, 'wind_spec': 2, 'frames': 2, 'linear': 2, 'urdf': 2,
@@ -35,8 +37,8 @@ LAYERS: dict[str, int] = {
 }
 """Layer of each top-level module or subpackage of crane_wind_sim ('' is the package itself)."""
 ONLY: dict[str, set[str]] = {
-    'core': {'', 'errors', 'core'},  # no package code but the error root
-    'control': {'', 'errors', 'control', 'core'},
+    'core': {'', 'errors', 'stamps', 'core'},  # no package code but the error root and the time module
+    'control': {'', 'errors', 'stamps', 'control', 'core'},
 }
 """Groups that may import only these groups, whatever their layer allows."""
 SIBLINGS = {'bag', 'ros', 'sweep'}

@@ -19,6 +19,7 @@ from crane_wind_sim.cli import main
 from crane_wind_sim.core import ParameterError, Simulation, Snapshot
 from crane_wind_sim.interface import OUTPUTS, TYPESTORE, deserialize, resolve, serialize
 from crane_wind_sim.markers import LEVEL_COLOURS, MarkerParams, WindLevel, marker_array, wind_level
+from crane_wind_sim.stamps import stamp_ns
 
 ROOT = Path(__file__).resolve().parents[1]
 CRANE = ROOT / 'msg_config' / 'paper_crane.yaml'
@@ -197,7 +198,7 @@ def test_every_array_has_the_same_parts(snap: Snapshot, params: MarkerParams) ->
     assert {ns for ns, _ in keys[0]} == NAMESPACES
     for m in arrays[0].markers:
         assert m.header.frame_id == 'world'
-        assert m.header.stamp.sec * 10**9 + m.header.stamp.nanosec == snap.time_ns
+        assert stamp_ns(m.header.stamp) == snap.time_ns
         assert (m.lifetime.sec, m.lifetime.nanosec) == (0, 0)
         assert m.action == M.ADD
         assert not m.frame_locked
@@ -384,7 +385,7 @@ def test_simulate_writes_markers_that_round_trip(tmp_path: Path) -> None:
         assert m.msg.__msgtype__ == markers.TOPIC.msgtype
         parts = by_key(m.msg)
         assert len(parts) == 8
-        assert parts['load', 0].header.stamp.sec * 10**9 + parts['load', 0].header.stamp.nanosec == m.time_ns
+        assert stamp_ns(parts['load', 0].header.stamp) == m.time_ns
         assert xyz(parts['load', 0].pose.position) == xyz(poses[m.time_ns].position)
         assert xyz(parts['rope', 0].points[0]) == xyz(tips[m.time_ns])
         assert parts['wind', 1].text.endswith('m/s: normal work')

@@ -16,11 +16,11 @@ from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.core import Simulation
 from crane_wind_sim.resources import share_path
 from crane_wind_sim.ros.launch import domain_ids, isolated_domain
+from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.testing import CraneSim, KitError, bag_inputs, stamp_ns
 
 ROOT = Path(__file__).resolve().parents[1]
 CYCLE_INPUTS = share_path('bags', 'paper_crane_cycle_inputs')
-S = 1_000_000_000
 
 
 def offline_positions(duration_s: float) -> dict[int, tuple[float, float, float]]:

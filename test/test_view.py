@@ -36,6 +36,8 @@ pytest.importorskip('websockets')
 from websockets.asyncio.client import connect
 from websockets.exceptions import ConnectionClosed
 
+from crane_wind_sim.stamps import stamp_ns
+
 STARTUP_S = 60.0
 SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 WATCHED = {
@@ -193,7 +195,7 @@ def test_view_serves_the_live_node_to_a_foxglove_client(ros_domain_id: int, msgs
     for topic, items in decoded.items():
         for stamp, _ in items:
             assert start - 60 * 10**9 < stamp <= time.time_ns(), topic  # receive times, ns since the epoch
-    poses = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for _, m in decoded['/load/pose']}
+    poses = {stamp_ns(m.header.stamp): m for _, m in decoded['/load/pose']}
     assert all(m.header.frame_id == 'world' for m in poses.values())
     assert all(list(m.name) == ['slew', 'telescope', 'luff', 'winch'] for _, m in decoded['/joint_states'])
     for _, array in decoded['/crane_wind_sim/markers']:
@@ -204,7 +206,7 @@ def test_view_serves_the_live_node_to_a_foxglove_client(ros_domain_id: int, msgs
     assert [(t.header.frame_id, t.child_frame_id) for t in static.transforms] == [('load', 'hook')]
     # The same tick through two channels: the load's transform is its pose.
     both = [(msg.transforms[1], poses[t]) for _, msg in decoded['/tf']
-            if (t := msg.transforms[1].header.stamp.sec * 10**9 + msg.transforms[1].header.stamp.nanosec) in poses]
+            if (t := stamp_ns(msg.transforms[1].header.stamp)) in poses]
     assert both
     for tf, pose in both:
         v, p = tf.transform.translation, pose.pose.position

@@ -13,6 +13,7 @@ from crane_wind_sim.cli import main
 from crane_wind_sim.core.wind import EOG_PERIOD, ExtremeOperatingGust, Kaimal, Ramp, Recorded
 from crane_wind_sim.interface import INPUTS, OUTPUTS, resolve
 from crane_wind_sim.scenarios import crane_cycle_wind
+from crane_wind_sim.stamps import stamp_ns
 from crane_wind_sim.wind_data import read_toa5
 from crane_wind_sim.wind_spec import input_messages, messages, parse_wind_spec
 
@@ -144,7 +145,7 @@ def test_input_messages() -> None:
         np.testing.assert_allclose((v.x, v.y, v.z), expected, atol=1e-15)
         assert speed.msg.data == pytest.approx(math.hypot(v.x, v.y), rel=1e-15)
         assert vel.msg.header.frame_id == 'map'
-        assert vel.msg.header.stamp.sec * 10**9 + vel.msg.header.stamp.nanosec == vel.time_ns
+        assert stamp_ns(vel.msg.header.stamp) == vel.time_ns
         assert v.x == pytest.approx(0.0, abs=1e-12) and v.y > 0.0  # from the south: towards +Y
     (key, msg), = messages(spec, 1_500_000_000, stamp_ns=7)[1:]
     assert key == 'wind_velocity' and msg.header.stamp.nanosec == 7

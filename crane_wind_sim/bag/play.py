@@ -54,6 +54,7 @@ from rosbags.interfaces import QosDurability, QosHistory, QosReliability
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import Trigger
 
+from .. import stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
 from ..interface import OUTPUTS, input_topics, resolve
@@ -70,7 +71,6 @@ DEFAULT_CLOCK_HZ = 40.0
 DEFAULT_DEPTH = 10
 NODE_NAME = 'crane_wind_sim_player'
 CLOCK_TOPIC = '/clock'
-_S = 1_000_000_000
 MATCHES_PERIOD_NS = 50_000_000
 """How often the player looks at its publishers' matched subscriptions (report_matches), ns."""
 
@@ -241,8 +241,8 @@ def plan(options: PlayOptions, *, log: Callable[[str], None] = lambda _: None) -
         except BagError as err:
             msg = f'{bag}: topic {chosen.name!r}: {err}'
             raise BagError(msg) from None
-    start = first + round(options.start_offset_s * _S)
-    end = None if options.playback_duration_s is None else start + round(options.playback_duration_s * _S)
+    start = first + stamps.from_seconds(options.start_offset_s)
+    end = None if options.playback_duration_s is None else start + stamps.from_seconds(options.playback_duration_s)
     return _Plan(selected, start, end, count)
 
 
@@ -361,7 +361,7 @@ class Player(Node):
         """Publish /clock at bag time bag_ns."""
         assert self.clock_publisher is not None
         msg = Clock()
-        msg.clock.sec, msg.clock.nanosec = divmod(max(bag_ns, 0), _S)
+        msg.clock.sec, msg.clock.nanosec = stamps.split(max(bag_ns, 0))
         self.clock_publisher.publish(msg)
 
 
@@ -420,7 +420,7 @@ def play(
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         toggled = _stdin_toggles(stop)
-        clock_period = None if options.clock_hz is None else round(_S / options.clock_hz)
+        clock_period = None if options.clock_hz is None else round(stamps.NS_PER_S / options.clock_hz)
         next_clock = time.monotonic_ns()
 
         next_matches = 0
@@ -502,4 +502,4 @@ def _wait_acked(node: Player, timeout_s: float) -> None:
         if remaining <= 0.0:
             return
         if publisher.qos_profile.reliability == ReliabilityPolicy.RELIABLE:
-            publisher.wait_for_all_acked(Duration(nanoseconds=round(remaining * _S)))
+            publisher.wait_for_all_acked(Duration(nanoseconds=stamps.from_seconds(remaining)))

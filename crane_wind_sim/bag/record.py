@@ -66,7 +66,7 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rclpy.validate_node_name import validate_node_name
 from rosgraph_msgs.msg import Clock
 
-from .. import config
+from .. import config, stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
 from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
@@ -150,7 +150,8 @@ def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> lis
 
 
 def _duration(ns: int) -> dict[str, int]:
-    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+    sec, nsec = stamps.split(ns)
+    return {'sec': sec, 'nsec': nsec}
 
 
 def offered_qos_yaml(profiles: Iterable[QoSProfile]) -> str:
@@ -253,7 +254,7 @@ class Recorder(Node):
     # Time ----------------------------------------------------------------------------------
 
     def _on_clock(self, msg: Any) -> None:
-        self.clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        self.clock_ns = stamps.stamp_ns(msg.clock)
 
     def _log_time(self, topic: str, info: dict[str, Any] | None) -> int:
         if self._use_sim_time:

@@ -27,6 +27,7 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .. import stamps
 from ..interface import INPUTS, OUTPUTS, resolve
 from ..typestore import jazzy_typestore
 from ..wind_data import read_toa5
@@ -49,7 +50,6 @@ GOLDEN_BAGS = {
 GOLDEN_OUTPUTS = ('pose', 'bryant_angles', 'tension', 'joint_states', 'wind')
 """Output topics kept in golden bags (validate compares pose, tension, joint_states)."""
 FRAME_ID = 'world'
-_S = 1_000_000_000
 
 
 def streamwise_angle(record: WindRecord) -> float:
@@ -76,8 +76,8 @@ def anemometer_messages(record: WindRecord, *, scale: float = 1.0) -> list[tuple
     for t, (ux, uy, uz), good in zip(record.time, record.velocity, record.good, strict=True):
         if not good:
             continue
-        ns = round(float(t) * _S)
-        stamp = types['builtin_interfaces/msg/Time'](sec=ns // _S, nanosec=ns % _S)
+        ns = stamps.from_seconds(float(t))
+        stamp = stamps.stamp(ns, types['builtin_interfaces/msg/Time'])
         vector = types['geometry_msgs/msg/Vector3'](
             x=scale * (c * ux - s * uy), y=scale * (s * ux + c * uy), z=scale * float(uz),
         )

@@ -35,6 +35,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 import numpy.typing as npt
 
+from .. import stamps
 from ..errors import InputError, ParameterError
 from .aero import profile_factor
 from .checks import finite as _finite
@@ -502,7 +503,7 @@ class GustMeter:
 
     def __init__(self, window: float = GUST_WINDOW) -> None:
         """Average over window s."""
-        self._window_ns = round(_positive('gust window', window) * 1e9)
+        self._window_ns = stamps.from_seconds(_positive('gust window', window))
         self._samples: deque[tuple[int, float]] = deque()
         self._first_ns: int | None = None
 
@@ -624,7 +625,7 @@ def fuse(
         scaled.append((i, vector, k * r.gust, r.time_ns))
     if not scaled:
         return None
-    limit_ns = round(timeout * 1e9)
+    limit_ns = stamps.from_seconds(timeout)
     fresh = [x for x in scaled if timeout <= 0.0 or now_ns - x[3] <= limit_ns]
     if fresh:
         best = max(fresh, key=lambda x: (x[2], -x[0]))

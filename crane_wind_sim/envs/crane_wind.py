@@ -19,7 +19,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .. import config
+from .. import config, stamps
 from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
 from ..core.simulation import A_WIND, joint_index, piece_args
@@ -144,7 +144,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.reward = reward if reward is not None else SlewToTarget(self.target_slew)
         self.dt_ns = p.integrator.dt_ns
         self.step_s = self.ticks_per_step * self.dt_ns * 1e-9
-        self._steps = math.ceil(round(self.episode_s * 1e9) / (self.dt_ns * self.ticks_per_step) - 1e-9)
+        self._steps = math.ceil(stamps.from_seconds(self.episode_s) / (self.dt_ns * self.ticks_per_step) - 1e-9)
         self.simulation = Simulation(p)
         self._args = piece_args(p, self.simulation.model.consts)
         self._winds = np.zeros((0, 3))

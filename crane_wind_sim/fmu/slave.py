@@ -19,7 +19,7 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .. import config
+from .. import config, stamps
 from ..core import JOINT_NAMES, Simulation, Snapshot
 from .build import PARAMETER_FILE
 
@@ -129,8 +129,8 @@ class CraneWindSimSlave(Fmi2Slave):
         """Advance the whole ticks of one communication step with the inputs held; False if it is not whole ticks."""
         sim = self._sim
         dt_ns = sim.params.integrator.dt_ns
-        start_ns = round(current_time * 1e9)
-        end_ns = round((current_time + step_size) * 1e9)
+        start_ns = stamps.from_seconds(current_time)
+        end_ns = stamps.from_seconds(current_time + step_size)
         ticks = (end_ns - start_ns) / dt_ns
         if abs(start_ns - sim.time_ns) > 1 or abs(ticks - round(ticks)) > 1e-6 or ticks < 0:
             self.log(f'step from {current_time!r} s by {step_size!r} s is not whole ticks of {dt_ns * 1e-9!r} s '

@@ -54,7 +54,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .. import interface
+from .. import interface, stamps
 from ..config import ParamSpec
 from ..control import swing_frequency, zv_impulses, zvd_impulses
 from ..core import JOINT_NAMES, InputError, ParameterError
@@ -76,7 +76,6 @@ PAPER_HOOK_TO_COM = 0.425
 """m: the paper's 0.85 m high box hung at its top face."""
 PAPER_GYRATION_SQ = (0.85**2 + 0.85**2) / 12.0
 """m^2: I/m of the paper's 2.21 x 0.85 x 0.85 m box about its long axis."""
-_S = 1_000_000_000
 _T = interface.TYPESTORE.types
 
 
@@ -261,7 +260,7 @@ class SlewController:
             swing: (tangential offset m, tip radius m) measured now, for the feedback.
         """
         assert self.shaper is not None, 'tune() first'
-        t = time_ns / _S
+        t = stamps.to_seconds(time_ns)
         out = self.shaper.update(t, slew_input)
         p = self.params
         if swing is not None and p.swing_gain > 0.0:
@@ -269,7 +268,7 @@ class SlewController:
             if self._lowpass is None or self._last_ns is None:
                 self._lowpass = offset
             else:
-                dt = (time_ns - self._last_ns) / _S
+                dt = stamps.to_seconds(time_ns - self._last_ns)
                 self._lowpass += (offset - self._lowpass) * min(1.0, dt / p.swing_highpass_s)
             if radius > 0.0:
                 out += p.swing_gain * (offset - self._lowpass) / radius
@@ -293,7 +292,7 @@ class AntiSwayNode(Node):
         super().__init__(NODE_NAME, **kwargs)
         self.controller = SlewController(ControllerParams(**declare(self, PARAMETERS)))
         p = self.controller.params
-        self._period_ns = round(_S / p.rate_hz) if p.rate_hz > 0.0 else 0
+        self._period_ns = round(stamps.NS_PER_S / p.rate_hz) if p.rate_hz > 0.0 else 0
         self._next_ns: int | None = None
         self._operator: OperatorCommand | None = None
         self._now_ns = 0
@@ -333,7 +332,7 @@ class AntiSwayNode(Node):
         except InputError as exc:
             self.get_logger().warning(f'{key}: ignored: {exc}', throttle_duration_sec=1.0)
             return
-        stamp = int(msg.header.stamp.sec) * _S + int(msg.header.stamp.nanosec)
+        stamp = stamps.stamp_ns(msg.header.stamp)
         parts = self._pending.setdefault(stamp, {})
         parts[key] = msg
         needed = ('joints', 'pose', 'tip') if self._feedback else ('joints',)
@@ -349,7 +348,7 @@ class AntiSwayNode(Node):
 
     def _on_tick(self, stamp: int, parts: dict[str, Any]) -> None:
         if stamp < self._now_ns:  # the simulator was reset: start again
-            self.get_logger().info(f'time went back to {stamp / _S:.3f} s: controller reset')
+            self.get_logger().info(f'time went back to {stamps.to_seconds(stamp):.3f} s: controller reset')
             self.controller = SlewController(self.controller.params)
             if self._operator is not None:
                 self._operator = self._operator._replace(received_ns=stamp)
@@ -374,7 +373,7 @@ class AntiSwayNode(Node):
             self._next_ns = (stamp // self._period_ns + 1) * self._period_ns
         operator = self._operator
         fresh = operator is not None and (
-            stamp - operator.received_ns <= round(self.controller.params.operator_timeout * _S))
+            stamp - operator.received_ns <= stamps.from_seconds(self.controller.params.operator_timeout))
         slew_input = operator.slew if fresh and operator is not None and operator.slew is not None else 0.0
         swing = None
         if self._feedback:
@@ -387,7 +386,7 @@ class AntiSwayNode(Node):
         names = ['slew'] + [o[0] for o in others]
         msg = _T['sensor_msgs/msg/JointState'](
             header=_T['std_msgs/msg/Header'](
-                stamp=_T['builtin_interfaces/msg/Time'](sec=stamp // _S, nanosec=stamp % _S), frame_id=''),
+                stamp=stamps.stamp(stamp, _T['builtin_interfaces/msg/Time']), frame_id=''),
             name=names,
             position=np.array([math.nan] + [o[1] for o in others], dtype=np.float64),
             velocity=np.array([slew] + [o[2] for o in others], dtype=np.float64),

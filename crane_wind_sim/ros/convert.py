@@ -11,6 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Header
 
+from .. import stamps
 from .diagnostics import Status
 
 
@@ -22,7 +23,7 @@ def message_class(msgtype: str) -> Any:
 
 def stamp(time_ns: int) -> Time:
     """Return a builtin_interfaces/Time of nanoseconds."""
-    return Time(sec=time_ns // 1_000_000_000, nanosec=time_ns % 1_000_000_000)
+    return stamps.stamp(time_ns, Time)
 
 
 def clock(time_ns: int) -> Clock:

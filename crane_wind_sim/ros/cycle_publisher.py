@@ -45,7 +45,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from .. import interface
+from .. import interface, stamps
 from ..config import ParamSpec
 from ..control import PAPER_CYCLE, RAMP_S, Move, cycle_velocities
 from ..core import JOINT_NAMES, ParameterError
@@ -56,7 +56,6 @@ NODE_NAME = 'cycle_publisher'
 TOPIC = 'joint_commands'
 MSGTYPE = 'sensor_msgs/msg/JointState'
 DEFAULT_RATE_HZ = 20.0
-_S = 1_000_000_000
 _T = interface.TYPESTORE.types
 
 CYCLE_LIMIT_S = 1.0e7
@@ -135,7 +134,7 @@ def command_at(moves: Sequence[Move], t: float, *, stamp_ns: int = 0, ramp: floa
     """Return the joint command (rosbags sensor_msgs/JointState) of the cycle at its time t (s)."""
     joints = cycle_joints(moves)
     velocities = cycle_velocities(t, moves, ramp)
-    stamp = _T['builtin_interfaces/msg/Time'](sec=stamp_ns // _S, nanosec=stamp_ns % _S)
+    stamp = stamps.stamp(stamp_ns, _T['builtin_interfaces/msg/Time'])
     return _T['sensor_msgs/msg/JointState'](
         header=_T['std_msgs/msg/Header'](stamp=stamp, frame_id=''),
         name=joints,
@@ -163,16 +162,16 @@ def command_schedule(
         raise ParameterError(msg)
     number('rate_hz', rate_hz, low=0.0, high=1.0e6, low_open=True, smallest=1.0e-3, unit=' Hz')
     number('start_s', start_s, low=0.0, high=CYCLE_LIMIT_S, unit=' s')
-    period_ns = round(_S / rate_hz)
-    start_ns = round(start_s * _S)
-    end_ns = round(cycle_end(moves) * _S)
+    period_ns = round(stamps.NS_PER_S / rate_hz)
+    start_ns = stamps.from_seconds(start_s)
+    end_ns = stamps.from_seconds(cycle_end(moves))
     k = 0
     while k * period_ns < end_ns:
         t_ns = start_ns + k * period_ns
-        yield t_ns, topic, command_at(moves, k * period_ns / _S, stamp_ns=t_ns, ramp=ramp)
+        yield t_ns, topic, command_at(moves, stamps.to_seconds(k * period_ns), stamp_ns=t_ns, ramp=ramp)
         k += 1
     t_ns = start_ns + end_ns
-    yield t_ns, topic, command_at(moves, end_ns / _S, stamp_ns=t_ns, ramp=ramp)
+    yield t_ns, topic, command_at(moves, stamps.to_seconds(end_ns), stamp_ns=t_ns, ramp=ramp)
 
 
 PARAMETERS = (
@@ -220,8 +219,8 @@ class CyclePublisher(Node):
             msg = f'ramp must be in [0, 1000) s, got {self._ramp!r}'
             raise ParameterError(msg)
         self._moves = make_moves(list(joints), list(starts), list(ends), list(speeds), speed_scale=scale)
-        self._end_ns = round(cycle_end(self._moves) * _S)
-        self._origin_ns: int | None = round(start * _S) if start >= 0.0 else None
+        self._end_ns = stamps.from_seconds(cycle_end(self._moves))
+        self._origin_ns: int | None = stamps.from_seconds(start) if start >= 0.0 else None
         self._sim_time = bool(self.get_parameter('use_sim_time').value)
         self._done = False
         self.sent = 0
@@ -233,7 +232,7 @@ class CyclePublisher(Node):
         self.create_service(Trigger, '~/start', self._on_start)
         self.get_logger().info(
             f'{len(self._moves)} moves of {", ".join(cycle_joints(self._moves))} over '
-            f'{self._end_ns / _S:g} s{" (looped)" if self._loop else ""}, at {rate:g} Hz in '
+            f'{stamps.to_seconds(self._end_ns):g} s{" (looped)" if self._loop else ""}, at {rate:g} Hz in '
             f'{"sim" if self._sim_time else "wall"} time'
         )
 
@@ -249,7 +248,7 @@ class CyclePublisher(Node):
 
     def wait_acknowledged(self, timeout_s: float) -> bool:
         """Wait until the reliable subscribers have acknowledged every command; return whether they did."""
-        return self._publisher.wait_for_all_acked(Duration(nanoseconds=round(timeout_s * _S)))
+        return self._publisher.wait_for_all_acked(Duration(nanoseconds=stamps.from_seconds(timeout_s)))
 
     def cycle_time_ns(self, clock_ns: int) -> int | None:
         """Return the cycle's t (ns) at a time of the node's clock; None before the clock is read."""
@@ -271,7 +270,7 @@ class CyclePublisher(Node):
         else:
             self._requested = True
             self._origin_ns = now
-            response.success, response.message = True, f'started at t = {now / _S:.3f} s'
+            response.success, response.message = True, f'started at t = {stamps.to_seconds(now):.3f} s'
             self._tick()
         return response
 
@@ -297,7 +296,7 @@ class CyclePublisher(Node):
         self._send(t, now)
 
     def _send(self, t_ns: int, stamp_ns: int) -> None:
-        msg = command_at(self._moves, t_ns / _S, stamp_ns=stamp_ns, ramp=self._ramp)
+        msg = command_at(self._moves, stamps.to_seconds(t_ns), stamp_ns=stamp_ns, ramp=self._ramp)
         self._publisher.publish(interface.serialize(msg))
         self.sent += 1
 

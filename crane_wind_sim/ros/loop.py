@@ -19,6 +19,8 @@ import threading
 import time
 from collections.abc import Callable
 
+from .. import stamps
+
 ERROR_PAUSE_S = 0.1
 """Wait after run_due raised, before calling it again, s."""
 
@@ -82,7 +84,7 @@ class Loop:
             except Exception as exc:  # noqa: BLE001 - a fault in a tick must not end the node's loop silently
                 if not self._on_error(exc):
                     return
-                when = time.monotonic_ns() + round(ERROR_PAUSE_S * 1e9)
+                when = time.monotonic_ns() + stamps.from_seconds(ERROR_PAUSE_S)
             if when is None or self._stopping:
                 continue
             wait = (when - time.monotonic_ns()) * 1e-9

@@ -53,7 +53,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from .. import cdr, config, interface, markers, urdf
+from .. import cdr, config, interface, markers, stamps, urdf
 from ..control import trajectory as tr
 from ..control.joy import JoyMap, Joystick
 from ..core import (
@@ -429,7 +429,7 @@ class CraneSimNode(Node):
         stamp = msg.header.stamp
         try:
             self._start_trajectory(list(msg.joint_names), trajectories.points_of(msg),
-                                   stamp_ns=stamp.sec * 1_000_000_000 + stamp.nanosec)
+                                   stamp_ns=stamps.stamp_ns(stamp))
         except tr.Refused as exc:
             self._bad('joint_trajectory', str(exc))
 

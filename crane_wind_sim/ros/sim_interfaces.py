@@ -35,6 +35,7 @@ from typing import Any, Protocol
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 
+from .. import stamps
 from ..core import Snapshot
 from ..core.rotation import quat_to_matrix
 
@@ -240,7 +241,7 @@ class SimulationInterfaces:
         w = snap.angular_velocity
         spin = [r[i][0] * w[0] + r[i][1] * w[1] + r[i][2] * w[2] for i in range(3)]
         qw, qx, qy, qz = snap.orientation
-        sec, nsec = divmod(snap.time_ns, 1_000_000_000)
+        sec, nsec = stamps.split(snap.time_ns)
         header = Header(frame_id=self._node.frame_id)
         header.stamp.sec, header.stamp.nanosec = sec, nsec
         return self._msg.EntityState(

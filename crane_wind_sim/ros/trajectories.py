@@ -32,17 +32,17 @@ from typing import Any, Protocol
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 
+from .. import stamps
 from ..control import trajectory as tr
 from ..core import JOINT_NAMES
 
 MISSING = 'control_msgs is not installed: no follow_joint_trajectory action (see docs/interface.md)'
 TOPIC = '~/joint_trajectory'
 ACTION = '~/follow_joint_trajectory'
-_S = 1_000_000_000
 
 
 def _ns(duration: Any) -> int:
-    return int(duration.sec) * _S + int(duration.nanosec)
+    return stamps.stamp_ns(duration)
 
 
 def points_of(msg: Any) -> list[tr.Point]:
@@ -116,7 +116,7 @@ class FollowServer:
         from trajectory_msgs.msg import JointTrajectoryPoint
 
         feedback = self._types.FollowJointTrajectory.Feedback()
-        feedback.header.stamp.sec, feedback.header.stamp.nanosec = divmod(sample.time_ns, _S)
+        feedback.header.stamp.sec, feedback.header.stamp.nanosec = stamps.split(sample.time_ns)
         feedback.joint_names = names
         (xd, vd), (x, v) = sample.desired, sample.actual
         feedback.desired = JointTrajectoryPoint(positions=list(xd), velocities=list(vd))
@@ -136,7 +136,7 @@ class FollowServer:
                 raise tr.Refused(tr.INVALID_GOAL, 'multi-DOF trajectories and component tolerances are not taken')
             stamp = request.trajectory.header.stamp
             number = self._node.follow(
-                names, points_of(request.trajectory), stamp_ns=int(stamp.sec) * _S + int(stamp.nanosec),
+                names, points_of(request.trajectory), stamp_ns=stamps.stamp_ns(stamp),
                 path=tolerances(request.path_tolerance), goal=tolerances(request.goal_tolerance),
                 goal_time_ns=_ns(request.goal_time_tolerance))
         except tr.Refused as exc:

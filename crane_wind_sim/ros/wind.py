@@ -25,6 +25,7 @@ import math
 from collections.abc import Sequence
 from typing import Any, NamedTuple
 
+from .. import stamps
 from ..core import InputError, ParameterError
 from ..core.simulation import ABSURD_WIND
 from ..core.wind import AnemometerReading, FusedWind, GustMeter, fuse, profile_scale
@@ -188,7 +189,7 @@ class WindInputs:
         if timeout <= 0.0:
             return False
         latest = self._latest[source]
-        return latest is None or now_ns - latest[1] > round(timeout * 1e9)
+        return latest is None or now_ns - latest[1] > stamps.from_seconds(timeout)
 
     def fused(
         self, now_ns: int, *, timeout: float, reference_height: float, exponent: float, profile: str

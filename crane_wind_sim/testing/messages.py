@@ -9,19 +9,18 @@ from typing import Any
 
 import numpy as np
 
-from .. import interface
+from .. import interface, stamps
 
-_S = 1_000_000_000
 _T = interface.TYPESTORE.types
 
 
 def _time(time_ns: int) -> Any:
-    return _T['builtin_interfaces/msg/Time'](sec=time_ns // _S, nanosec=time_ns % _S)
+    return stamps.stamp(time_ns, _T['builtin_interfaces/msg/Time'])
 
 
 def stamp_ns(msg: Any) -> int:
     """Return the header stamp of a rosbags message, ns."""
-    return int(msg.header.stamp.sec) * _S + int(msg.header.stamp.nanosec)
+    return stamps.stamp_ns(msg.header.stamp)
 
 
 def joint_command(
@@ -77,13 +76,13 @@ def bag_inputs(
     info = bag_info(bag)
     wanted = set(topics) if topics is not None else set(interface.input_topics())
     types = {t.topic: t.msgtype for t in info.topics if t.topic in wanted}
-    first = info.start_ns + round(start_s * _S)
-    last = None if duration_s is None else first + round(duration_s * _S)
+    first = info.start_ns + stamps.from_seconds(start_s)
+    last = None if duration_s is None else first + stamps.from_seconds(duration_s)
     out = []
     for m in read_messages(bag, topics=types):
         if m.time_ns < first or (last is not None and m.time_ns > last):
             continue
-        out.append((m.time_ns - first + round(at_s * _S), m.topic, m.msg))
+        out.append((m.time_ns - first + stamps.from_seconds(at_s), m.topic, m.msg))
     return out
 
 

@@ -15,10 +15,10 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from .. import config, interface
+from .. import config, interface, stamps
 from ..resources import share_path
 from ..ros.launch import Launched, isolated_domain
-from .messages import _S, Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
+from .messages import Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
 from .recording import RECORD_MARK_TOPIC, RECORDER_NODE, Recording
 from .waiting import KitError, wait_for
 
@@ -151,7 +151,7 @@ class CraneSim:
     @property
     def time(self) -> float:
         """Return the simulator's time as the kit knows it, s (see time_ns)."""
-        return self.time_ns / _S
+        return stamps.to_seconds(self.time_ns)
 
     @property
     def lockstep(self) -> bool:
@@ -229,7 +229,7 @@ class CraneSim:
             start = self.time_ns
             response = self._call('step', Trigger.Request())
             if not response.success:
-                msg = f'~/step failed at t = {start / _S:.3f} s: {response.message}'
+                msg = f'~/step failed at t = {stamps.to_seconds(start):.3f} s: {response.message}'
                 raise KitError(msg)
             self.time_ns = start + int(self.options.steps_per_call) * self.dt_ns
             pause = time.monotonic() + 0.05  # once connected, an answer comes within milliseconds
@@ -246,7 +246,7 @@ class CraneSim:
             box.clear()
 
     def _on_clock(self, msg: Any) -> None:
-        self.time_ns = max(self.time_ns, msg.clock.sec * _S + msg.clock.nanosec)
+        self.time_ns = max(self.time_ns, stamps.stamp_ns(msg.clock))
 
     def topic(self, name: str) -> str:
         """Return the absolute name of a topic of the simulator (relative names as the node sees them)."""
@@ -506,14 +506,14 @@ class CraneSim:
             self._settle_inputs()
             response = self._call('step', Trigger.Request())
             if not response.success:
-                msg = f'~/step failed at t = {self.time_ns / _S:.3f} s: {response.message}'
+                msg = f'~/step failed at t = {stamps.to_seconds(self.time_ns):.3f} s: {response.message}'
                 raise KitError(msg)
             target = self.time_ns + per_call * self.dt_ns
             boxes = [self.received[self.topic(interface.OUTPUTS[k].name)] for k in self.options.outputs
                      if k != 'effective_area']
             boxes += self._sync
             self.wait_for(lambda b=boxes, t=target: all((x.latest_stamp_ns or -1) >= t for x in b),  # type: ignore[misc]
-                          what=f'the outputs and answers of the tick at {target / _S:.3f} s')
+                          what=f'the outputs and answers of the tick at {stamps.to_seconds(target):.3f} s')
             self.time_ns = target
             for recording in self._recordings:
                 if not recording.stopped:
@@ -536,7 +536,7 @@ class CraneSim:
         Raises:
             AssertionError: The condition did not hold within max_s (if fail) or the deadline.
         """
-        end = self.time_ns + round(max_s * _S)
+        end = self.time_ns + stamps.from_seconds(max_s)
         rtf = self.options.real_time_factor
         wall = timeout or (self.options.timeout + (10.0 * max_s / rtf if not self.lockstep and rtf > 0 else 0.0))
         deadline = time.monotonic() + wall if (timeout or not self.lockstep) else math.inf
@@ -547,13 +547,13 @@ class CraneSim:
                     raise AssertionError(msg)
                 break
             if time.monotonic() > deadline:
-                msg = f'timed out after {wall:g} s of wall time at sim time {self.time_ns / _S:.3f} s'
+                msg = f'timed out after {wall:g} s of wall time at sim time {stamps.to_seconds(self.time_ns):.3f} s'
                 raise AssertionError(msg)
             if self.lockstep:
                 self.step()
             else:
                 self.spin(0.01)
-        return self.time_ns / _S
+        return stamps.to_seconds(self.time_ns)
 
     def reset(self) -> None:
         """Call ~/reset: the simulator starts again from t = 0 (pending fed inputs are dropped)."""
@@ -598,7 +598,7 @@ class CraneSim:
             t = stamp_ns(m)
             if t >= since_ns and t in tips:
                 p, q = m.pose.position, tips[t]
-                rows.append((t / _S, p.x - q.x, p.y - q.y))
+                rows.append((stamps.to_seconds(t), p.x - q.x, p.y - q.y))
         arr = np.array(rows, dtype=float).reshape(-1, 3)
         return arr[:, 0], arr[:, 1:]
 

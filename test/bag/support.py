@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from crane_wind_sim.bag import BagWriter, jazzy_typestore
+from crane_wind_sim.stamps import stamp
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -29,8 +30,8 @@ def msg(msgtype: str, **fields: Any) -> Any:
 
 def header(time_ns: int, frame_id: str = 'world') -> Any:
     """Build a std_msgs/Header stamped at time_ns."""
-    stamp = msg('builtin_interfaces/msg/Time', sec=time_ns // 10**9, nanosec=time_ns % 10**9)
-    return msg('std_msgs/msg/Header', stamp=stamp, frame_id=frame_id)
+    return msg('std_msgs/msg/Header', stamp=stamp(time_ns, jazzy_typestore().types['builtin_interfaces/msg/Time']),
+               frame_id=frame_id)
 
 
 def sample(topic: str, time_ns: int) -> Any:

@@ -12,6 +12,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 
 from crane_wind_sim.bag import BagError, BagWriter, jazzy_typestore, qos_profile
 from crane_wind_sim.bag.play import PlayOptions, Timeline, parse_remap, play, publisher_qos
+from crane_wind_sim.stamps import stamp_ns
 
 from .ros_support import BEST_EFFORT, in_thread, probe
 
@@ -122,7 +123,7 @@ def test_topics_remap_offset_duration_and_clock(tmp_path: Path) -> None:
     assert values(got) == [-4.0, -5.0, -6.0, -7.0, -8.0, -9.0, -10.0]
     assert other == []
     stamps = [jazzy_typestore().deserialize_cdr(d, 'rosgraph_msgs/msg/Clock').clock for _, d in clock]
-    ns = [s.sec * 10**9 + s.nanosec for s in stamps]
+    ns = [stamp_ns(s) for s in stamps]
     assert ns[0] == 10**9 + 4 * STEP_NS  # paused at the start offset
     assert all(b >= a for a, b in zip(ns, ns[1:]))
     assert ns[-1] <= 10**9 + 10 * STEP_NS + STEP_NS

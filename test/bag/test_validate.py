@@ -27,6 +27,7 @@ from crane_wind_sim.cli import main
 from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
 from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.stamps import stamp
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -186,7 +187,7 @@ def tracker_poses(run: Path, *, rate_hz: float = 30.0, offset_m: float = 0.0, no
         n = float(np.linalg.norm(q))
         ns = round(ts)
         header = T['std_msgs/msg/Header'](
-            stamp=T['builtin_interfaces/msg/Time'](sec=ns // 10**9, nanosec=ns % 10**9), frame_id=frame)
+            stamp=stamp(ns, T['builtin_interfaces/msg/Time']), frame_id=frame)
         pose = T['geometry_msgs/msg/Pose'](
             position=T['geometry_msgs/msg/Point'](x=p[0], y=p[1], z=p[2]),
             orientation=T['geometry_msgs/msg/Quaternion'](w=q[0] / n, x=q[1] / n, y=q[2] / n, z=q[3] / n))

@@ -9,8 +9,8 @@ import pytest
 
 from crane_wind_sim.control import trajectory as tr
 from crane_wind_sim.core import JOINT_NAMES, SimParams, Simulation
+from crane_wind_sim.stamps import NS_PER_S as S
 
-S = 1_000_000_000
 LIMITS = SimParams().crane.limits
 
 

@@ -37,8 +37,7 @@ from crane_wind_sim.core.wind import (
     turbulence_intensity,
 )
 from crane_wind_sim.scenarios import wind_tunnel_inputs
-
-S = 1_000_000_000
+from crane_wind_sim.stamps import NS_PER_S as S
 
 # Extreme operating gust ----------------------------------------------------------------------
 

@@ -46,6 +46,7 @@ from crane_wind_sim.control.cycle import PAPER_CYCLE, cycle_velocities, scaled
 from crane_wind_sim.core import JOINT_NAMES
 from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.core.wind import TURBULENCE_CLASSES, Kaimal
+from crane_wind_sim.stamps import stamp, stamp_ns
 
 from ..ros.support import RELIABLE_WIND, ROOT, running
 from .support import snapshot_counts
@@ -149,8 +150,7 @@ def cycle_command(t: float) -> list[float]:
 
 
 def _header(time_ns: int):
-    stamp = T['builtin_interfaces/msg/Time'](sec=time_ns // 10**9, nanosec=time_ns % 10**9)
-    return T['std_msgs/msg/Header'](stamp=stamp, frame_id='')
+    return T['std_msgs/msg/Header'](stamp=stamp(time_ns, T['builtin_interfaces/msg/Time']), frame_id='')
 
 
 def _joint_command(time_ns: int, velocity: list[float]):
@@ -200,7 +200,7 @@ def constraint_errors(bag: Path, hook: tuple[float, float, float]) -> tuple[floa
     topics = {POSE: OUTPUT_TOPICS[POSE], TIP: OUTPUT_TOPICS[TIP], JOINTS: OUTPUT_TOPICS[JOINTS]}
     for m in read_messages(bag, topics=topics):
         stamp = m.msg.header.stamp
-        t = stamp.sec * 10**9 + stamp.nanosec
+        t = stamp_ns(stamp)
         if m.topic == POSE:
             o, pp = m.msg.pose.orientation, m.msg.pose.position
             pose[t] = (np.array((pp.x, pp.y, pp.z)), (o.w, o.x, o.y, o.z))

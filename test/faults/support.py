@@ -19,6 +19,7 @@ import yaml
 
 from crane_wind_sim import interface
 from crane_wind_sim.ros.launch import Launched, LaunchTimeout
+from crane_wind_sim.stamps import stamp
 
 from ..ros.support import ROOT, Harness
 
@@ -33,8 +34,7 @@ STARTUP_S = 60.0
 
 def header(frame: str = '', time_ns: int = 0) -> Any:
     """Return a header."""
-    stamp = T['builtin_interfaces/msg/Time'](sec=time_ns // 10**9, nanosec=time_ns % 10**9)
-    return T['std_msgs/msg/Header'](stamp=stamp, frame_id=frame)
+    return T['std_msgs/msg/Header'](stamp=stamp(time_ns, T['builtin_interfaces/msg/Time']), frame_id=frame)
 
 
 def wind_speed(v: float) -> Any:
@@ -62,11 +62,6 @@ def commands(values: list[float]) -> Any:
     """Return a ~/commands message."""
     layout = T['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)
     return T['std_msgs/msg/Float64MultiArray'](layout=layout, data=np.array(values, dtype=np.float64))
-
-
-def stamp_ns(msg: Any) -> int:
-    """Return a stamped message's header stamp, ns."""
-    return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
 # The node in-process --------------------------------------------------------------------------

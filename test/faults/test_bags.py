@@ -19,6 +19,7 @@ from std_msgs.msg import String
 
 from crane_wind_sim.bag import STATE_KEY, BagError, read_custom_data, read_messages
 from crane_wind_sim.cli import main
+from crane_wind_sim.testing.messages import stamp_ns
 
 from ..ros.support import RELIABLE, probing
 from .support import (
@@ -30,7 +31,6 @@ from .support import (
     recorder_process,
     resize,
     snapshot_counts,
-    stamp_ns,
     tmpfs,
 )
 

@@ -20,6 +20,7 @@ from crane_wind_sim.core.divergence import kinetic_energy_bound
 from crane_wind_sim.core.simulation import ABSURD_WIND, MIN_TIP_HEIGHT
 from crane_wind_sim.ros import node as node_module
 from crane_wind_sim.ros.diagnostics import Level
+from crane_wind_sim.testing.messages import stamp_ns
 
 from ..ros.support import BEST_EFFORT, RELIABLE_WIND, TOPIC, all_finite, probing, running, send, step
 from .support import (
@@ -31,7 +32,6 @@ from .support import (
     latest_statuses,
     node_process,
     reset,
-    stamp_ns,
     status,
     wind_speed,
     wind_velocity,

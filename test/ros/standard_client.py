@@ -29,6 +29,8 @@ from simulation_interfaces.srv import (
     StepSimulation,
 )
 
+from crane_wind_sim.stamps import stamp_ns
+
 from .subprocess_client import run as run_client
 from .subprocess_client import until
 
@@ -54,7 +56,7 @@ class Client:
         self.until(lambda: sub.get_publisher_count() > 0, 'the feedback topic of simulate_steps')
 
     def _on_odom(self, msg: Odometry) -> None:
-        self.odom[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg
+        self.odom[stamp_ns(msg.header.stamp)] = msg
 
     def until(self, condition: Any, what: str) -> None:
         """Spin until condition() holds; exit 3 naming what was missing after TIMEOUT_S."""
@@ -86,7 +88,7 @@ class Client:
         s = self.call(GetEntityState, 'get_entity_state', entity='load')
         st = s.state
         return {'result': int(s.result.result), 'frame': st.header.frame_id,
-                'stamp_ns': st.header.stamp.sec * 1_000_000_000 + st.header.stamp.nanosec,
+                'stamp_ns': stamp_ns(st.header.stamp),
                 'position': [st.pose.position.x, st.pose.position.y, st.pose.position.z],
                 'orientation': [st.pose.orientation.w, st.pose.orientation.x, st.pose.orientation.y,
                                 st.pose.orientation.z],

@@ -24,9 +24,9 @@ from crane_wind_sim.ros.anti_sway import (
     tangential_offset,
 )
 from crane_wind_sim.ros.cycle_publisher import command_schedule, slew_move
+from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.testing import CraneSim, joint_command
 
-S = 1_000_000_000
 CONTROLLER = [sys.executable, '-m', 'crane_wind_sim.ros.anti_sway']
 OBSERVED_S = 15.0
 """How long the residual swing is watched once the slew has stopped, s."""

@@ -30,8 +30,9 @@ from crane_wind_sim.ros.cycle_publisher import (
     slew_move,
 )
 from crane_wind_sim.ros.launch import wait_for
+from crane_wind_sim.stamps import NS_PER_S as S
+from crane_wind_sim.stamps import stamp_ns
 
-S = 1_000_000_000
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -46,7 +47,7 @@ def test_the_default_schedule_is_the_papers_cycle() -> None:
         assert list(msg.name) == ['slew', 'telescope', 'luff', 'winch']
         assert np.isnan(msg.position).all()
         assert list(msg.velocity) == cycle_velocities(t / S)
-        assert msg.header.stamp.sec * S + msg.header.stamp.nanosec == t
+        assert stamp_ns(msg.header.stamp) == t
     assert list(schedule[-1][2].velocity) == [0.0] * 4
 
 

@@ -15,6 +15,7 @@ from crane_wind_sim import config, interface, offline
 from crane_wind_sim.core import ParameterError, Simulation
 from crane_wind_sim.ros.diagnostics import Level
 from crane_wind_sim.ros.node import CraneSimNode
+from crane_wind_sim.stamps import stamp_ns
 
 from .support import RELIABLE_WIND, ROOT, TOPIC, Harness, all_finite, overrides, probing, running, send, step
 
@@ -535,8 +536,7 @@ def test_applied_inputs_are_sent_where_they_change_and_replay_exactly(ros_domain
         def stamped(key: str) -> list[tuple[int, Any]]:
             topic, msgtype = applied[key]
             msgs = h.messages(topic, msgtype)
-            return [((m.stamp if key == 'parameters' else m.header.stamp).sec * 10**9
-                     + (m.stamp if key == 'parameters' else m.header.stamp).nanosec, m) for m in msgs]
+            return [(stamp_ns(m.stamp if key == 'parameters' else m.header.stamp), m) for m in msgs]
 
         joints = stamped('joint_commands')
         assert [t for t, _ in joints] == [0, 2 * DT_NS, 5 * DT_NS, 13 * DT_NS]

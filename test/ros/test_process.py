@@ -12,6 +12,7 @@ import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from crane_wind_sim import interface
+from crane_wind_sim.stamps import stamp_ns
 
 from .support import BEST_EFFORT, Process, all_finite, probing, ros_args, run_to_exit
 
@@ -49,10 +50,10 @@ def test_executable_publishes_in_sim_time_and_stops_cleanly(ros_domain_id: int, 
             clock = h.listen('/clock', 'rosgraph_msgs/msg/Clock', BEST_EFFORT)
             diagnostics = h.listen('/diagnostics', DIAGNOSTICS)
             h.until(lambda: len(pose) >= 20 and len(clock) >= 20 and diagnostics, timeout=STARTUP_S, what='outputs')
-            stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in h.messages('/load/pose', 'geometry_msgs/msg/PoseStamped')]
+            stamps = [stamp_ns(m.header.stamp) for m in h.messages('/load/pose', 'geometry_msgs/msg/PoseStamped')]
             assert all(s % 10_000_000 == 0 for s in stamps)
             assert stamps == sorted(stamps)
-            ticks = [m.clock.sec * 10**9 + m.clock.nanosec for m in h.messages('/clock', 'rosgraph_msgs/msg/Clock')]
+            ticks = [stamp_ns(m.clock) for m in h.messages('/clock', 'rosgraph_msgs/msg/Clock')]
             assert set(stamps) & set(ticks)
             got = statuses(diagnostics)
             assert 'crane_wind_sim: integrator' in got

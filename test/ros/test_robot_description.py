@@ -18,6 +18,7 @@ from urdf_parser_py.urdf import URDF
 from crane_wind_sim import interface
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.core import JOINT_NAMES
+from crane_wind_sim.stamps import stamp_ns
 
 from ..urdf_kinematics import forward
 from .support import ROOT, Process, probing, ros_args
@@ -29,7 +30,7 @@ LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability
 
 
 def _stamp(msg: object) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec  # type: ignore[attr-defined]
+    return stamp_ns(msg.header.stamp)  # type: ignore[attr-defined]
 
 
 def limits(text: str) -> dict[str, tuple[float, float]]:

@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from crane_wind_sim import frames, interface
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.ros.tf import MISSING
+from crane_wind_sim.stamps import stamp_ns
 
 from .support import ROOT, Process, probing, ros_args, run_to_exit
 
@@ -28,7 +29,7 @@ ROPE_M = 3.0
 
 
 def _stamp(header: object) -> int:
-    return header.stamp.sec * 10**9 + header.stamp.nanosec  # type: ignore[attr-defined]
+    return stamp_ns(header.stamp)  # type: ignore[attr-defined]
 
 
 def _record(out: Path, env: dict[str, str]) -> subprocess.Popen[str]:

@@ -24,10 +24,11 @@ from std_msgs.msg import Float64
 from crane_wind_sim.core import ParameterError
 from crane_wind_sim.ros.launch import wait_for
 from crane_wind_sim.ros.wind_publisher import WindPublisher
+from crane_wind_sim.stamps import NS_PER_S as S
+from crane_wind_sim.stamps import stamp_ns
 from crane_wind_sim.wind_spec import parse_wind_spec
 
 BEST_EFFORT = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
-S = 1_000_000_000
 
 
 @contextmanager
@@ -59,7 +60,7 @@ def _listen(probe: Node, cls: Any, topic: str) -> list[Any]:
 
 
 def _ns(stamp: Any) -> int:
-    return stamp.sec * S + stamp.nanosec
+    return stamp_ns(stamp)
 
 
 def test_publishes_the_source_in_wall_time() -> None:
