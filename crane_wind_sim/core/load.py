@@ -22,6 +22,8 @@ from .rotation import Mat3, quat_to_matrix
 Vec3 = tuple[float, float, float]
 
 STATE_SIZE = 13
+CENTRE_OF_MASS = slice(0, 3)
+"""The centre of mass p in the state vector (world, m)."""
 
 # Layout of the constants array.
 C_MASS, C_JX, C_JY, C_JZ, C_HX, C_HY, C_HZ, C_A, C_B, C_C = range(10)

@@ -22,6 +22,7 @@ import numpy as np
 from .. import config, stamps
 from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
+from ..core.load import CENTRE_OF_MASS
 from ..core.simulation import A_WIND, joint_index, piece_args
 from ..core.wind import Kaimal
 from ..wind_spec import WindSpec, held_wind, parse_wind_spec
@@ -169,6 +170,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         observe_into(y, np.array(q), np.array(qd), self._args, out)
         return out
 
+    def _info(self) -> dict[str, Any]:
+        """Return the step's info: the sim time (s, and exactly in ns) and the load's centre of mass (world, m)."""
+        time_ns = self.simulation.time_ns
+        return {'time_s': time_ns * 1e-9, 'time_ns': time_ns, 'load_position': self.simulation.state[CENTRE_OF_MASS]}
+
     def _set_wind(self, tick: int) -> None:
         w = self._winds[min(tick, self._winds.shape[0] - 1)]
         self.simulation.set_wind((w[0], w[1], w[2]))
@@ -185,7 +191,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.simulation.reset()
         self._step = 0
         self._set_wind(0)
-        return self._observe(), {'time_s': 0.0}
+        return self._observe(), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Command the joints' velocities, advance ticks_per_step ticks; return obs, reward, flags and info."""
@@ -203,4 +209,4 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = self._observe()
         reward = float(self.reward(obs, act, self.step_s))
         truncated = self._step >= self._steps
-        return obs, reward, False, truncated, {'time_s': sim.time_ns * 1e-9}
+        return obs, reward, False, truncated, self._info()

@@ -19,6 +19,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..core import SimParams
 from ..core.batch import Batch
+from ..core.load import CENTRE_OF_MASS
 from ..core.simulation import A_WIND
 from ..wind_spec import WindSpec
 from .crane_wind import CraneWindEnv, Reward, reseeded
@@ -63,6 +64,11 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
 
+    def _infos(self) -> dict[str, Any]:
+        """Return the infos: per sub-environment the sim time (s; ns, int64) and the load's centre of mass (n, 3)."""
+        time_ns = self.batch.time_ns.copy()
+        return {'time_s': time_ns * 1e-9, 'time_ns': time_ns, 'load_position': self.batch.y[:, CENTRE_OF_MASS].copy()}
+
     def _reset_envs(self, mask: np.ndarray) -> None:
         env = self.env
         for i in np.flatnonzero(mask):
@@ -90,7 +96,7 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
                     self._rngs[i] = seeding.np_random(s)[0]
         self._reset_envs(np.ones(self.num_envs, dtype=bool))
         self._autoreset[:] = False
-        return self.batch.observe(), {'time_s': np.zeros(self.num_envs)}
+        return self.batch.observe(), self._infos()
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every sub-environment (those whose episode ended last step are reset instead)."""
@@ -113,5 +119,5 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         truncated = running & (self._steps >= env.steps_per_episode)
         terminated = np.zeros(self.num_envs, dtype=bool)
         self._autoreset = truncated | terminated
-        return obs, rewards, terminated, truncated, {'time_s': self.batch.time_ns * 1e-9}
+        return obs, rewards, terminated, truncated, self._infos()
 

@@ -94,15 +94,33 @@ def test_env_and_offline_simulate_give_the_same_trajectory(tmp_path: Path) -> No
     truncated = False
     while not truncated:
         t = env.simulation.time_ns * 1e-9
-        _, _, _, truncated, _ = env.step(np.array(cycle_velocities(t)))
-        snap = env.simulation.snapshot()
-        p = poses[snap.time_ns]
-        errors.append(math.dist(snap.position, (p.x, p.y, p.z)))
+        _, _, _, truncated, info = env.step(np.array(cycle_velocities(t)))
+        p = poses[info['time_ns']]
+        errors.append(math.dist(info['load_position'], (p.x, p.y, p.z)))
+    snap = env.simulation.snapshot()
     assert len(errors) == round(duration / 0.05)
     assert max(errors) <= 1e-9
     # The run moved: the slew swung the load by metres, so agreement is not trivial.
     start = poses[min(poses)]
     assert math.dist((start.x, start.y, start.z), snap.position) > 5.0
+
+
+def test_info_has_the_sim_time_and_the_load_position() -> None:
+    """info holds the sim time (s, and ns exactly) and the load's centre of mass: those of the snapshot."""
+    env = CraneWindEnv(param_files=[CRANE], wind='constant:speed=9', ticks_per_step=3, episode_s=0.5)
+    _, info = env.reset(seed=0)
+    infos = [info]
+    truncated = False
+    while not truncated:
+        _, _, _, truncated, info = env.step(env.action_space.high)
+        infos.append(info)
+        snap = env.simulation.snapshot()
+        assert info['time_ns'] == snap.time_ns and info['time_s'] == snap.time_ns * 1e-9
+        assert tuple(info['load_position']) == snap.position
+    assert [i['time_ns'] for i in infos] == [k * 3 * env.dt_ns for k in range(len(infos))]
+    assert infos[0]['time_s'] == 0.0 and math.dist(infos[0]['load_position'], infos[-1]['load_position']) > 1e-3
+    info['load_position'][:] = 0.0  # a copy: the caller's to keep or change
+    assert env.simulation.snapshot().position == snap.position
 
 
 def test_default_reward_is_the_documented_cost() -> None:
