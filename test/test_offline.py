@@ -1,4 +1,4 @@
-"""offline.batches against offline.ticks: the same ticks, states and input order, to the last bit."""
+"""offline.batches against offline.ticks: the same ticks, states and input order, exactly (docs/exactness.md)."""
 
 from __future__ import annotations
 

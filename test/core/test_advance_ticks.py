@@ -1,4 +1,4 @@
-"""Simulation.advance_many / advance_ticks against advance() tick by tick: the same numbers, to the last bit."""
+"""Simulation.advance_many / advance_ticks against advance() tick by tick: the same numbers, exactly (docs/exactness.md)."""
 
 from __future__ import annotations
 
@@ -169,7 +169,7 @@ def test_the_live_path_fails_as_advance_does() -> None:
 
 
 def test_a_failed_live_tick_leaves_no_step_behind(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A live tick that fails, then ~/reset: the next live tick starts as advance() does, to the last bit."""
+    """A live tick that fails, then ~/reset: the next live tick starts as advance() does, exactly."""
     from crane_wind_sim.core import simulation
 
     params = _params('integrator.rtol:=1e-10', 'integrator.atol:=1e-12', 'initial.rope_angles:=[0.3, 0.2]')

@@ -144,7 +144,7 @@ def test_gust_at_the_boom_tip_through_the_profile() -> None:
     ({'wind.mean': 3.0}, {'duration': 7.0}),
 ])
 def test_batched_run_equals_the_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any]) -> None:
-    """Compiled blocks and the per-tick loop give the same metrics to the last bit (turbulence, tip wind, cycles)."""
+    """Compiled blocks and the per-tick loop give the same metrics, exactly (docs/exactness.md): turbulence, tip wind, cycles."""
     spec = spec_of(_doc(parameters, runs=2, **top))
     for number in range(2):
         run = run_def(spec, number)
