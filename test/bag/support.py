@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import yaml
 
-from crane_wind_sim.bag import BagWriter, jazzy_typestore
+from crane_wind_sim.bag import BagWriter, bag_info, jazzy_typestore, read_raw
+from crane_wind_sim.bag.qos import dump_qos
+from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.stamps import stamp
 
 if TYPE_CHECKING:
@@ -96,3 +100,79 @@ def assert_msg_equal(actual: Any, expected: Any) -> None:
             assert_msg_equal(item_actual, item_expected)
     else:
         assert actual == expected
+
+
+# Bags copied with changes, and a recorder's flush snapshot ------------------------------------
+
+
+def snapshot_count(bag: Path) -> int:
+    """Return the message count of a bag's metadata.yaml (a recorder's flush snapshot), or -1."""
+    try:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())
+        return int(info['rosbag2_bagfile_information']['message_count'])
+    except (OSError, TypeError, KeyError, yaml.YAMLError):
+        return -1
+
+
+def copy_bag(src: Path, dst: Path, *, times: Any, custom: dict[str, str] | None = None,
+             topics: set[str] | None = None, extra: list[tuple[str, str, list[tuple[int, Any]]]] = ()) -> Path:
+    """Copy a bag with new log times (times(topic, log_ns, data) -> ns or None to drop)."""
+    info = bag_info(src)
+    kept = [t for t in info.topics if t.count and (topics is None or t.topic in topics)]
+    records = []
+    for m in read_raw(src, topics={t.topic: t.msgtype for t in kept}):
+        t = times(m.topic, m.time_ns, m.data)
+        if t is not None:
+            records.append((t, m.topic, m.data))
+    records.sort(key=lambda r: r[0])
+    with BagWriter(dst, custom_data=info.custom_data if custom is None else custom) as writer:
+        for t in kept:
+            writer.add_topic(t.topic, t.msgtype, qos=dump_qos(t.qos))
+        for topic, msgtype, _ in extra:
+            writer.add_topic(topic, msgtype)
+        for t, topic, data in records:
+            writer.write_raw(topic, t, data)
+        for topic, _, messages in extra:
+            for t, message in messages:
+                writer.write(topic, t, message)
+    return dst
+
+
+def altered_poses(src: Path, dst: Path, change: Any) -> Path:
+    """Copy a bag with every load/pose changed by change(pose message) (in place)."""
+    def times(_topic: str, t: int, _data: bytes) -> int:
+        return t
+
+    copy_bag(src, dst, times=times)
+    rewritten = dst.parent / f'{dst.name}_altered'
+    info = bag_info(dst)
+    with BagWriter(rewritten, custom_data=info.custom_data) as writer:
+        for t in info.topics:
+            writer.add_topic(t.topic, t.msgtype, qos=dump_qos(t.qos))
+        for m in read_raw(dst, topics={t.topic: t.msgtype for t in info.topics}):
+            data = m.data
+            if m.topic == '/load/pose':
+                msg = TYPESTORE.deserialize_cdr(data, m.msgtype)
+                change(msg)
+                data = TYPESTORE.serialize_cdr(msg, m.msgtype)
+            writer.write_raw(m.topic, m.time_ns, bytes(data))
+    return rewritten
+
+
+def shift(dx: float) -> Any:
+    """Return a change that moves a pose by dx along world x, m."""
+    def change(msg: Any) -> None:
+        msg.pose.position.x += dx
+    return change
+
+
+def twist(deg: float) -> Any:
+    """Return a change that turns a pose's orientation by deg about world z."""
+    h = math.radians(deg) / 2.0
+    qz = (math.cos(h), 0.0, 0.0, math.sin(h))  # w, x, y, z
+
+    def change(msg: Any) -> None:
+        o = msg.pose.orientation
+        w, x, y, z = qz
+        o.w, o.x, o.y, o.z = (w * o.w - z * o.z, w * o.x - z * o.y, w * o.y + z * o.x, w * o.z + z * o.w)
+    return change

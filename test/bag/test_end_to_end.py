@@ -24,8 +24,7 @@ from crane_wind_sim.bag.validate import format_report, validate
 from crane_wind_sim.resources import share_path
 
 from .ros_support import ROOT, Command, Probe, matched, probe
-from .test_record import snapshot_count
-from .test_validate import altered_poses, copy_bag, shift, twist
+from .support import altered_poses, copy_bag, shift, snapshot_count, twist
 
 if TYPE_CHECKING:
     from pathlib import Path

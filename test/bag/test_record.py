@@ -27,6 +27,7 @@ from crane_wind_sim.bag.writer import BagWriter
 from crane_wind_sim.cli import main
 
 from .ros_support import Command, in_thread, probe
+from .support import snapshot_count
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -37,15 +38,6 @@ T = jazzy_typestore().types
 SENSOR = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 INFINITE = {'sec': 9223372036, 'nsec': 854775807}
-
-
-def snapshot_count(bag: Path) -> int:
-    """Return the message count of a bag's metadata.yaml (a recorder's flush snapshot), or -1."""
-    try:
-        info = yaml.safe_load((bag / 'metadata.yaml').read_text())
-        return int(info['rosbag2_bagfile_information']['message_count'])
-    except (OSError, TypeError, KeyError, yaml.YAMLError):
-        return -1
 
 
 def metadata_topics(bag: Path) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from std_msgs.msg import Float64
 from crane_wind_sim.bag import read_raw
 
 from .ros_support import Command, matched, probe
-from .test_record import snapshot_count
+from .support import snapshot_count
 
 if TYPE_CHECKING:
     from pathlib import Path

@@ -16,7 +16,6 @@ from crane_wind_sim.bag import (
     qos_profile,
     read_custom_data,
     read_messages,
-    read_raw,
 )
 from crane_wind_sim.bag.compare import Tolerances, variation
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -28,6 +27,8 @@ from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
 from crane_wind_sim.scenarios import SCENARIOS
 from crane_wind_sim.stamps import stamp
+
+from .support import altered_poses, copy_bag, shift, twist
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -45,30 +46,6 @@ def tunnel_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp('run') / 'tunnel'
     assert main(['simulate', '--scenario', 'paper-wind-tunnel', '--duration', '3.0', '--out', str(out), '--quiet']) == 0
     return out
-
-
-def copy_bag(src: Path, dst: Path, *, times: Any, custom: dict[str, str] | None = None,
-             topics: set[str] | None = None, extra: list[tuple[str, str, list[tuple[int, Any]]]] = ()) -> Path:
-    """Copy a bag with new log times (times(topic, log_ns, data) -> ns or None to drop)."""
-    info = bag_info(src)
-    kept = [t for t in info.topics if t.count and (topics is None or t.topic in topics)]
-    records = []
-    for m in read_raw(src, topics={t.topic: t.msgtype for t in kept}):
-        t = times(m.topic, m.time_ns, m.data)
-        if t is not None:
-            records.append((t, m.topic, m.data))
-    records.sort(key=lambda r: r[0])
-    with BagWriter(dst, custom_data=info.custom_data if custom is None else custom) as writer:
-        for t in kept:
-            writer.add_topic(t.topic, t.msgtype, qos=dump_qos(t.qos))
-        for topic, msgtype, _ in extra:
-            writer.add_topic(topic, msgtype)
-        for t, topic, data in records:
-            writer.write_raw(topic, t, data)
-        for topic, _, messages in extra:
-            for t, message in messages:
-                writer.write(topic, t, message)
-    return dst
 
 
 @pytest.mark.parametrize('scenario', sorted(GOLDEN_BAGS))
@@ -291,46 +268,6 @@ def test_live_wind_inputs_the_recorder_logged_late_are_moved_back(tunnel_run: Pa
 # Scales that mean something, exact replays, comparing two runs ----------------------------
 
 GOLDEN_CYCLE = share_path('bags', GOLDEN_BAGS['paper-crane-cycle'])
-
-
-def altered_poses(src: Path, dst: Path, change: Any) -> Path:
-    """Copy a bag with every load/pose changed by change(pose message) (in place)."""
-    def times(_topic: str, t: int, _data: bytes) -> int:
-        return t
-
-    copy_bag(src, dst, times=times)
-    rewritten = dst.parent / f'{dst.name}_altered'
-    info = bag_info(dst)
-    with BagWriter(rewritten, custom_data=info.custom_data) as writer:
-        for t in info.topics:
-            writer.add_topic(t.topic, t.msgtype, qos=dump_qos(t.qos))
-        for m in read_raw(dst, topics={t.topic: t.msgtype for t in info.topics}):
-            data = m.data
-            if m.topic == '/load/pose':
-                msg = TYPESTORE.deserialize_cdr(data, m.msgtype)
-                change(msg)
-                data = TYPESTORE.serialize_cdr(msg, m.msgtype)
-            writer.write_raw(m.topic, m.time_ns, bytes(data))
-    return rewritten
-
-
-def shift(dx: float) -> Any:
-    """Return a change that moves a pose by dx along world x, m."""
-    def change(msg: Any) -> None:
-        msg.pose.position.x += dx
-    return change
-
-
-def twist(deg: float) -> Any:
-    """Return a change that turns a pose's orientation by deg about world z."""
-    h = math.radians(deg) / 2.0
-    qz = (math.cos(h), 0.0, 0.0, math.sin(h))  # w, x, y, z
-
-    def change(msg: Any) -> None:
-        o = msg.pose.orientation
-        w, x, y, z = qz
-        o.w, o.x, o.y, o.z = (w * o.w - z * o.z, w * o.x - z * o.y, w * o.y + z * o.x, w * o.z + z * o.w)
-    return change
 
 
 def quantity(report: Any, name: str) -> Any:
