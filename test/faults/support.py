@@ -1,4 +1,4 @@
-"""Shared pieces of the fault tests: messages, the node and the recorder in subprocesses, a full disk."""
+"""Shared pieces of the fault tests: malformed messages, the node and the recorder in subprocesses, a full disk."""
 
 from __future__ import annotations
 
@@ -37,20 +37,12 @@ def header(frame: str = '', time_ns: int = 0) -> Any:
     return T['std_msgs/msg/Header'](stamp=stamp(time_ns, T['builtin_interfaces/msg/Time']), frame_id=frame)
 
 
-def wind_speed(v: float) -> Any:
-    """Return a wind/speed message."""
-    return T['std_msgs/msg/Float64'](data=v)
-
-
-def wind_velocity(x: float, y: float, z: float, frame: str = 'world', time_ns: int = 0) -> Any:
-    """Return a wind/velocity message."""
-    return T['geometry_msgs/msg/Vector3Stamped'](
-        header=header(frame, time_ns), vector=T['geometry_msgs/msg/Vector3'](x=x, y=y, z=z)
-    )
-
-
 def joint_command(names: list[str], position: list[float] = (), velocity: list[float] = (), time_ns: int = 0) -> Any:
-    """Return a joint_commands message."""
+    """Return a joint_commands message of names and arrays given apart (of any lengths: malformed on purpose).
+
+    The kit's crane_wind_sim.testing.joint_command makes well-formed ones; the wind messages are
+    the kit's (wind_speed, wind_velocity).
+    """
     return T['sensor_msgs/msg/JointState'](
         header=header('', time_ns), name=list(names),
         position=np.array(position, dtype=np.float64), velocity=np.array(velocity, dtype=np.float64),

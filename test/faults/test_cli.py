@@ -17,6 +17,7 @@ import yaml
 from crane_wind_sim.bag import STATE_KEY, BagWriter, read_messages
 from crane_wind_sim.cli import main
 from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.testing.messages import wind_speed, wind_velocity
 
 from .support import (
     Child,
@@ -26,8 +27,6 @@ from .support import (
     one_line,
     run_cli,
     tmpfs,
-    wind_speed,
-    wind_velocity,
 )
 
 TUNNEL = ['simulate', '--params', str(SCENARIOS['paper-wind-tunnel'].param_path()), '--quiet']
@@ -117,7 +116,7 @@ BAD_MESSAGES = {
                     'wind/speed at t = 0.1 s: wind speed 1e+06 m/s is absurd (limit 150 m/s)'),
     'negative_wind': (('/wind/speed', 'std_msgs/msg/Float64', wind_speed(-2.0)),
                       'wind/speed at t = 0.1 s: wind speed must not be negative, got -2.0 m/s'),
-    'wrong_frame': (('/wind/velocity', 'geometry_msgs/msg/Vector3Stamped', wind_velocity(1.0, 0.0, 0.0, 'map')),
+    'wrong_frame': (('/wind/velocity', 'geometry_msgs/msg/Vector3Stamped', wind_velocity(1.0, 0.0, 0.0, frame_id='map')),
                     "wind/velocity at t = 0.1 s: wind velocity in frame 'map'; expected 'world'"),
     'inf_wind': (('/wind/velocity', 'geometry_msgs/msg/Vector3Stamped', wind_velocity(math.inf, 0.0, 0.0)),
                  'wind/velocity at t = 0.1 s: wind velocity is not finite: [inf, 0.0, 0.0]'),

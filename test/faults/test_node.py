@@ -20,7 +20,7 @@ from crane_wind_sim.core.divergence import kinetic_energy_bound
 from crane_wind_sim.core.simulation import ABSURD_WIND, MIN_TIP_HEIGHT
 from crane_wind_sim.ros import node as node_module
 from crane_wind_sim.ros.diagnostics import Level
-from crane_wind_sim.testing.messages import stamp_ns
+from crane_wind_sim.testing.messages import stamp_ns, wind_speed, wind_velocity
 
 from ..ros.support import BEST_EFFORT, RELIABLE_WIND, TOPIC, all_finite, probing, running, send, step
 from .support import (
@@ -33,8 +33,6 @@ from .support import (
     node_process,
     reset,
     status,
-    wind_speed,
-    wind_velocity,
 )
 
 LOCKSTEP = {'lockstep': True, **RELIABLE_WIND}
@@ -73,7 +71,7 @@ def load_wind(h: Any) -> tuple[float, float, float]:
 MORE_BAD = [
     ('wind_velocity', wind_velocity(-math.inf, 0.0, 0.0), 'wind velocity is not finite: [-inf, 0.0, 0.0]'),
     ('wind_velocity', wind_velocity(0.0, 0.0, 151.0), 'wind speed 151 m/s is absurd (limit 150 m/s)'),
-    ('wind_velocity', wind_velocity(3.0, 0.0, 0.0, 'base_link'), "wind velocity in frame 'base_link'; expected 'world'"),
+    ('wind_velocity', wind_velocity(3.0, 0.0, 0.0, frame_id='base_link'), "wind velocity in frame 'base_link'; expected 'world'"),
     ('wind_speed', wind_speed(-math.inf), 'wind speed is not finite: -inf'),
     ('wind_speed', wind_speed(150.5), 'wind speed 150.5 m/s is absurd (limit 150 m/s)'),
     ('joint_commands', joint_command(['slew', 'luff'], position=[0.1]), 'joint_commands has 2 names but 1 position and 0 velocity entries'),
@@ -148,12 +146,12 @@ def test_out_of_order_stamps_apply_in_arrival_order(ros_domain_id: int) -> None:
     """Header stamps are not used: the message that arrived last is held, whatever its stamp."""
     with running(LOCKSTEP, ros_domain_id) as h:
         listen_outputs(h)
-        send(h, 'wind_velocity', wind_velocity(9.0, 0.0, 0.0, time_ns=5 * 10**9))
-        send(h, 'wind_velocity', wind_velocity(4.0, 0.0, 0.0, time_ns=1 * 10**9))  # stamped earlier
+        send(h, 'wind_velocity', wind_velocity(9.0, 0.0, 0.0, stamp=5 * 10**9))
+        send(h, 'wind_velocity', wind_velocity(4.0, 0.0, 0.0, stamp=1 * 10**9))  # stamped earlier
         send(h, 'joint_commands', joint_command(['slew'], velocity=[0.2], time_ns=7 * 10**9))
         send(h, 'joint_commands', joint_command(['slew'], velocity=[-0.1], time_ns=2 * 10**9))
         step(h)
-        send(h, 'wind_velocity', wind_velocity(7.0, 0.0, 0.0, time_ns=10**15))  # far in the future
+        send(h, 'wind_velocity', wind_velocity(7.0, 0.0, 0.0, stamp=10**15))  # far in the future
         step(h)
         wait_outputs(h, 2)
         winds = [m.vector.x for m in h.messages('/load/wind', 'geometry_msgs/msg/Vector3Stamped')]
@@ -241,7 +239,7 @@ def test_wind_velocity_flood_at_10khz_leaves_the_node_running(ros_domain_id: int
             pub = h.publisher(TOPIC['wind_velocity'], 'geometry_msgs/msg/Vector3Stamped', BEST_EFFORT)
             payloads = [interface.serialize(m) for m in (
                 wind_velocity(6.0, 0.0, 0.0), wind_velocity(math.nan, 0.0, 0.0), wind_velocity(1e6, 0.0, 0.0),
-                wind_velocity(0.0, math.inf, 0.0), wind_velocity(2.0, 0.0, 0.0, 'map'),
+                wind_velocity(0.0, math.inf, 0.0), wind_velocity(2.0, 0.0, 0.0, frame_id='map'),
             )]
             after = interface.serialize(wind_velocity(3.0, 0.0, 0.0))
             sent, start = 0, time.perf_counter()
