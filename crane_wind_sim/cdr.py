@@ -1,15 +1,14 @@
-"""The outputs' CDR bytes, packed straight from a snapshot: the node's fast path.
+"""The outputs' CDR bytes, packed straight from the kernel's records: the node's fast path.
 
-interface.output_messages() says what each output holds; serialising those rosbags objects
-costs about 25 microseconds a message in Python, more than the compiled tick itself. Every
-output has a fixed layout once its frame ids are fixed: constant bytes (strings, sequence
-lengths, zero covariances, padding) between runs of numbers. OutputEncoder works that layout
-out once and then packs each message with one struct call per run. The bytes are those of
-interface.serialize(interface.output_messages(...)[key]), byte for byte (test/test_cdr.py).
-pack_rows packs one output for a block of snapshot rows (offline); RowPacker packs the outputs
-of one snapshot row into buffers that are kept, in one compiled call (the node's ticks).
-TfEncoder does the same for /tf and /tf_static (frames.py), with a stamp in every transform.
-
+interface.OUTPUTS holds each output's layout: constant bytes (strings, sequence lengths, zero
+covariances, padding) between runs of numbers, each number a field of the TICK record
+(core/snapshot.py). Serialising rosbags objects costs about 25 microseconds a message in Python,
+more than the compiled tick itself, so OutputEncoder works each layout out once for fixed frame
+ids, and three drivers pack it: encode() one message of a Snapshot, pack_rows() one output for a
+block of records (offline), RowPacker the outputs of one record into buffers that are kept, in
+one compiled call (the node's ticks). The bytes are rosbags' serialisation of the messages written
+field by field (test/test_cdr.py, against test/reference_outputs.py). TfEncoder does the same for
+/tf and /tf_static (frames.py), with a stamp in every transform.
 CDR as ROS 2 writes it: a 4-byte encapsulation header (little endian), then each field aligned
 to its size counted from the end of that header; strings as a uint32 length (with the
 terminating NUL), the bytes and the NUL; sequences as a uint32 count and their elements.
@@ -29,6 +28,7 @@ from .core.jit import jit
 from .core.rotation import quat_to_matrix, to_body
 from .core.snapshot import FLOAT_OFFSET, empty_records, records
 from .interface import INPUTS, OUTPUTS, TYPESTORE, ZERO, Output, Part
+from .stamps import NS_PER_S, split
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""
@@ -120,7 +120,7 @@ class _Layout:
         tail = consts[-1]
 
         def encode(time_ns: int, values: tuple[tuple[float, ...], ...]) -> bytes:
-            parts = [ENCAPSULATION + _STAMP.pack(*divmod(time_ns, 1_000_000_000))] if stamped else []
+            parts = [ENCAPSULATION + _STAMP.pack(*split(time_ns))] if stamped else []
             for (const, run), v in zip(pairs, values, strict=True):
                 parts.append(const)
                 parts.append(run.pack(*v))
@@ -157,7 +157,7 @@ class _Layout:
             out = np.empty(len(times_ns), dtype=dtype)
             out['encapsulation'] = np.void(ENCAPSULATION)
             if stamped:
-                sec, nanosec = np.divmod(np.asarray(times_ns, dtype=np.int64), 1_000_000_000)
+                sec, nanosec = np.divmod(np.asarray(times_ns, dtype=np.int64), NS_PER_S)
                 out['sec'] = sec
                 out['nanosec'] = nanosec
             for i in range(n_runs):
@@ -361,7 +361,7 @@ class RowPacker:
 
     def pack(self, time_ns: int, row: np.ndarray) -> list[bytearray]:
         """Write the messages of a snapshot row at time_ns into self.messages; return them."""
-        sec, nanosec = divmod(time_ns, 1_000_000_000)
+        sec, nanosec = split(time_ns)
         _scatter(row, sec, nanosec, self._buffer, self._u32, self._moves, self._stamps)
         for message, view in zip(self.messages, self._views):
             message[:] = view
@@ -376,7 +376,7 @@ class ClockPacker:
 
     def pack(self, time_ns: int) -> bytearray:
         """Write the clock at time_ns into self.message; return it."""
-        _STAMP.pack_into(self.message, len(ENCAPSULATION), *divmod(time_ns, 1_000_000_000))
+        _STAMP.pack_into(self.message, len(ENCAPSULATION), *split(time_ns))
         return self.message
 
 
@@ -411,7 +411,7 @@ class TfEncoder:
 
     def encode(self, time_ns: int, transforms: Sequence[tuple[float, ...]]) -> bytes:
         """Return the message's bytes: each transform stamped time_ns, one (x, y, z, qx, qy, qz, qw) a frame."""
-        stamp = divmod(time_ns, 1_000_000_000)
+        stamp = split(time_ns)
         if len(transforms) != len(self.frames):
             msg = f'{len(transforms)} transforms for {len(self.frames)} frames'
             raise ValueError(msg)

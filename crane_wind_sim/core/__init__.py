@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .errors import DivergenceError, InputError, IntegrationError, ParameterError
+from ..errors import DivergenceError, InputError, IntegrationError, ParameterError
 from .inputs import Applied, HeldInputs, InputStatus
 from .params import (
     JOINT_NAMES,

@@ -19,11 +19,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .. import config
+from .. import config, stamps
 from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
 from ..core.batch import OBSERVATION_SIZE, observe_into
 from ..core.inputs import joint_index
 from ..core.kernel import WIND, piece_args
+from ..core.load import CENTRE_OF_MASS
 from ..core.wind import Kaimal
 from ..wind_spec import WindSpec, held_wind, parse_wind_spec
 from .rewards import SlewToTarget
@@ -145,7 +146,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.reward = reward if reward is not None else SlewToTarget(self.target_slew)
         self.dt_ns = p.integrator.dt_ns
         self.step_s = self.ticks_per_step * self.dt_ns * 1e-9
-        self._steps = math.ceil(round(self.episode_s * 1e9) / (self.dt_ns * self.ticks_per_step) - 1e-9)
+        self._steps = math.ceil(stamps.from_seconds(self.episode_s) / (self.dt_ns * self.ticks_per_step) - 1e-9)
         self.simulation = Simulation(p)
         self._args = piece_args(p, self.simulation.model.consts)
         self._winds = np.zeros((0, 3))
@@ -170,6 +171,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         observe_into(y, np.array(q), np.array(qd), self._args, out)
         return out
 
+    def _info(self) -> dict[str, Any]:
+        """Return the step's info: the sim time (s, and exactly in ns) and the load's centre of mass (world, m)."""
+        time_ns = self.simulation.time_ns
+        return {'time_s': time_ns * 1e-9, 'time_ns': time_ns, 'load_position': self.simulation.state[CENTRE_OF_MASS]}
+
     def _set_wind(self, tick: int) -> None:
         w = self._winds[min(tick, self._winds.shape[0] - 1)]
         self.simulation.set_wind((w[0], w[1], w[2]))
@@ -186,7 +192,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.simulation.reset()
         self._step = 0
         self._set_wind(0)
-        return self._observe(), {'time_s': 0.0}
+        return self._observe(), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Command the joints' velocities, advance ticks_per_step ticks; return obs, reward, flags and info."""
@@ -204,4 +210,4 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = self._observe()
         reward = float(self.reward(obs, act, self.step_s))
         truncated = self._step >= self._steps
-        return obs, reward, False, truncated, {'time_s': sim.time_ns * 1e-9}
+        return obs, reward, False, truncated, self._info()

@@ -146,7 +146,7 @@ def test_gust_at_the_boom_tip_through_the_profile() -> None:
 def test_blocks_give_the_metrics_of_the_plain_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any],
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
     """The run's planned blocks and a plain loop of set_wind, command_velocity, advance and snapshot give the same
-    metrics to the last bit (turbulence, tip wind, cycles)."""
+    metrics, exactly (docs/exactness.md): turbulence, tip wind, cycles."""
     from crane_wind_sim.sweep import simulate as module
 
     spec = spec_of(_doc(parameters, runs=2, **top))
