@@ -1,20 +1,26 @@
-"""The offline simulator's loop: inputs applied at their timestamps, one core step per tick.
+"""The offline loop: the core run over known inputs, in blocks of ticks (what simulate and validate drive).
 
-The node applies what it received before each tick in the same way, so the offline simulator and
-the node in lockstep give the same outputs for the same inputs.
+:func:`replay` runs the ticks in blocks of one batched call (Simulation.advance_ticks); a feed
+says what each block's ticks take. :class:`Messages` feeds input messages as the node takes them
+(each before the first tick that starts at or after its time); :class:`Scheduled` feeds inputs
+known per tick, with the parameters changing at given ticks (what a recorded run applied).
+:func:`ticks` is the tick-by-tick reference: the same inputs through Simulation.advance.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
 from .core import InputError, Simulation, Snapshot
-from .core.simulation import TickBatch
+from .core.simulation import HeldInputs, TickBatch
 from .interface import INPUTS, apply_input
 
+if TYPE_CHECKING:
+    from .core import SimParams
+
 BLOCK_TICKS = 4096
-"""Ticks per compiled call of batches()."""
+"""Ticks per batched call of replay()."""
 
 
 class InputMessage(NamedTuple):
@@ -28,139 +34,178 @@ class InputMessage(NamedTuple):
     """The message (rosbags object)."""
 
 
-def ticks(
-    sim: Simulation,
-    inputs: Iterable[InputMessage],
-    *,
-    duration_ns: int,
-    command_interface: str = 'velocity',
-    joint_interfaces: Mapping[str, str] | None = None,
-    frame_id: str = 'world',
-    on_warning: Callable[[int, str], None] | None = None,
-) -> Iterator[int]:
-    """Step sim from its current time until duration_ns, feeding inputs in time order.
+class Feed(Protocol):
+    """What replay() feeds the core, block by block."""
 
-    A generator: it advances one tick (without a snapshot) per iteration and yields the new sim
-    time, so the caller decides what to read (sim.snapshot(), sim.state) and when.
+    stopped: bool
+    """Set when the feed can give no more ticks (finish() says why)."""
+
+    def plan(self, sim: Simulation, tick: int, n: int) -> HeldInputs:
+        """Return the inputs of at most n ticks from tick (index from the start), applying what they take."""
+
+    def finish(self) -> None:
+        """Raise what stopped the feed, if anything did."""
+
+
+class Messages:
+    """Input messages fed as the node takes them: each before the first tick starting at or after its time.
 
     Args:
-        sim: The simulation, at its start.
         inputs: Input messages sorted by time.
-        duration_ns: Sim time to stop at, ns.
         command_interface: Meaning of ~/commands entries.
         joint_interfaces: Joint name -> declared command interface, for packed joint_commands.
         frame_id: The world frame.
         on_warning: Called with (time_ns, text) for each clamped command.
+        on_pull: Called with (tick index from the start, message) as each message is taken from
+            inputs: the first at once, each next one as the one before it is applied.
+        on_invalid: Called with (message, error) for an invalid message, which is then skipped
+            (as the node skips it); None: the feed stops before the tick and finish() raises.
+    """
+
+    def __init__(
+        self,
+        inputs: Iterable[InputMessage],
+        *,
+        command_interface: str = 'velocity',
+        joint_interfaces: Mapping[str, str] | None = None,
+        frame_id: str = 'world',
+        on_warning: Callable[[int, str], None] | None = None,
+        on_pull: Callable[[int, InputMessage], None] | None = None,
+        on_invalid: Callable[[InputMessage, InputError], None] | None = None,
+    ) -> None:
+        self._pending = iter(inputs)
+        self._command_interface = command_interface
+        self._joint_interfaces = joint_interfaces
+        self._frame_id = frame_id
+        self._on_warning = on_warning
+        self._on_pull = on_pull
+        self._on_invalid = on_invalid
+        self.stopped = False
+        self._failure: InputError | None = None
+        self._next = self._pull(0)
+
+    def _pull(self, tick: int) -> InputMessage | None:
+        m = next(self._pending, None)
+        if m is not None and self._on_pull is not None:
+            self._on_pull(tick, m)
+        return m
+
+    def apply_due(self, sim: Simulation, tick: int) -> bool:
+        """Apply the messages due at sim's time, before tick; False if one was invalid (the feed stops)."""
+        nxt = self._next
+        while nxt is not None and nxt.time_ns <= sim.time_ns:
+            try:
+                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=self._command_interface,
+                                       joint_interfaces=self._joint_interfaces, frame_id=self._frame_id)
+            except InputError as exc:
+                if self._on_invalid is None:
+                    self._failure = InputError(f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}')
+                    self.stopped = True
+                    return False
+                self._on_invalid(nxt, exc)
+                warnings = []
+            if self._on_warning is not None:
+                for text in warnings:
+                    self._on_warning(nxt.time_ns, text)
+            nxt = self._next = self._pull(tick)
+        return True
+
+    def plan(self, sim: Simulation, tick: int, n: int) -> HeldInputs:
+        """Return the inputs of n ticks from tick (fewer if a message is invalid), applying the messages."""
+        return sim.plan_ticks(n, lambda k: self.apply_due(sim, tick + k))
+
+    def finish(self) -> None:
+        """Raise the InputError of the invalid message that stopped the feed, if one did."""
+        if self._failure is not None:
+            raise self._failure
+
+
+class Scheduled:
+    """Inputs known per tick, and the parameters in force from given ticks on.
+
+    Args:
+        held: The inputs of every tick, from tick 0.
+        params: Tick -> the parameters from that tick on (set before it), where they change.
+    """
+
+    def __init__(self, held: HeldInputs, params: Mapping[int, SimParams] | None = None) -> None:
+        self._held = held
+        self._params = dict(params or {})
+        self.stopped = False
+
+    def plan(self, sim: Simulation, tick: int, n: int) -> HeldInputs:
+        """Return the inputs of n ticks from tick, up to the next parameter change (setting the one at tick)."""
+        if tick in self._params:
+            sim.set_params(self._params[tick])
+        end = min([tick + n, *(k for k in self._params if k > tick)])
+        return HeldInputs(*(a[tick:end] for a in self._held))
+
+    def finish(self) -> None:
+        """Nothing stops a schedule."""
+
+
+def tick_count(sim: Simulation, duration_ns: int) -> int:
+    """Return how many ticks take sim from its time to duration_ns (the last may end after it)."""
+    return max(0, -(-(duration_ns - sim.time_ns) // sim.params.integrator.dt_ns))
+
+
+def replay(sim: Simulation, feed: Feed, *, ticks: int, block_ticks: int = BLOCK_TICKS) -> Iterator[TickBatch]:
+    """Run ticks ticks of sim, block_ticks per batched call, with what feed gives; yield each block's TickBatch.
+
+    The numbers of Simulation.advance tick by tick, to the last bit; Simulation.snapshots(batch)
+    gives what snapshot() would show after each tick (take it before the next block: a feed may
+    change the parameters).
+
+    Raises:
+        InputError: An invalid input message (Messages; after the block of the ticks before it).
+        IntegrationError: The integrator failed.
+    """
+    done = 0
+    while done < ticks and not feed.stopped:
+        held = feed.plan(sim, done, min(block_ticks, ticks - done))
+        n = held.winds.shape[0]
+        if n:
+            yield sim.advance_ticks(held)
+        done += n
+    feed.finish()
+
+
+def batches(sim: Simulation, inputs: Iterable[InputMessage], *, duration_ns: int,
+            block_ticks: int = BLOCK_TICKS, **feed: Any) -> Iterator[TickBatch]:
+    """replay() of input messages (Messages(inputs, **feed)) until duration_ns.
+
+    The same ticks, inputs and numbers as ticks() (test/test_offline.py).
+    """
+    return replay(sim, Messages(inputs, **feed), ticks=tick_count(sim, duration_ns), block_ticks=block_ticks)
+
+
+def ticks(sim: Simulation, inputs: Iterable[InputMessage], *, duration_ns: int, **feed: Any) -> Iterator[int]:
+    """Step sim tick by tick until duration_ns with the inputs of Messages(inputs, **feed): the reference of replay().
+
+    A generator: it advances one tick (without a snapshot) per iteration and yields the new sim
+    time, so the caller decides what to read (sim.snapshot(), sim.state) and when.
 
     Raises:
         InputError: An input message is invalid; the text says which, on which topic, when.
         IntegrationError: The integrator failed.
     """
-    pending = iter(inputs)
-    nxt = next(pending, None)
+    messages = Messages(inputs, **feed)
+    k = 0
     while sim.time_ns < duration_ns:
-        while nxt is not None and nxt.time_ns <= sim.time_ns:
-            try:
-                warnings = apply_input(
-                    sim, nxt.key, nxt.msg, command_interface=command_interface, joint_interfaces=joint_interfaces,
-                    frame_id=frame_id,
-                )
-            except InputError as exc:
-                msg = f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}'
-                raise InputError(msg) from None
-            if on_warning is not None:
-                for text in warnings:
-                    on_warning(nxt.time_ns, text)
-            nxt = next(pending, None)
+        if not messages.apply_due(sim, k):
+            messages.finish()
         sim.advance()
+        k += 1
         yield sim.time_ns
 
 
-def run(
-    sim: Simulation,
-    inputs: Iterable[InputMessage],
-    *,
-    duration_ns: int,
-    on_tick: Callable[[Snapshot], None],
-    command_interface: str = 'velocity',
-    joint_interfaces: Mapping[str, str] | None = None,
-    frame_id: str = 'world',
-    on_warning: Callable[[int, str], None] | None = None,
-) -> None:
+def run(sim: Simulation, inputs: Iterable[InputMessage], *, duration_ns: int, on_tick: Callable[[Snapshot], None],
+        **feed: Any) -> None:
     """Step sim until duration_ns as ticks() does, calling on_tick with every tick's snapshot.
 
     Raises:
         InputError: An input message is invalid.
         IntegrationError: The integrator failed.
     """
-    for _ in ticks(sim, inputs, duration_ns=duration_ns, command_interface=command_interface,
-                   joint_interfaces=joint_interfaces,
-                   frame_id=frame_id, on_warning=on_warning):
+    for _ in ticks(sim, inputs, duration_ns=duration_ns, **feed):
         on_tick(sim.snapshot())
-
-
-def batches(
-    sim: Simulation,
-    inputs: Iterable[InputMessage],
-    *,
-    duration_ns: int,
-    command_interface: str = 'velocity',
-    joint_interfaces: Mapping[str, str] | None = None,
-    frame_id: str = 'world',
-    on_warning: Callable[[int, str], None] | None = None,
-    on_pull: Callable[[int, InputMessage], None] | None = None,
-    block_ticks: int = BLOCK_TICKS,
-) -> Iterator[TickBatch]:
-    """Step sim as ticks() does, block_ticks ticks per compiled call; yield each block's TickBatch.
-
-    The same ticks, inputs and numbers as ticks() to the last bit (Simulation.advance_many);
-    Simulation.snapshots(batch) gives what snapshot() would show after each tick.
-
-    Args:
-        sim, inputs, duration_ns, command_interface, joint_interfaces, frame_id, on_warning: As for ticks().
-        on_pull: Called with (tick index from the start, message) as each input message is
-            taken from inputs: the first before tick 0, each next one as the one before it is
-            applied (where ticks() takes them).
-        block_ticks: Ticks per compiled call.
-
-    Raises:
-        InputError: An input message is invalid (after the block of the ticks before it).
-        IntegrationError: The integrator failed.
-    """
-    pending = iter(inputs)
-    base = 0
-    failure: InputError | None = None
-    nxt: InputMessage | None = None
-
-    def pull(k: int) -> InputMessage | None:
-        m = next(pending, None)
-        if m is not None and on_pull is not None:
-            on_pull(base + k, m)
-        return m
-
-    def before_tick(k: int) -> bool:
-        nonlocal nxt, failure
-        t = sim.time_ns
-        while nxt is not None and nxt.time_ns <= t:
-            try:
-                warnings = apply_input(sim, nxt.key, nxt.msg, command_interface=command_interface,
-                                       joint_interfaces=joint_interfaces, frame_id=frame_id)
-            except InputError as exc:
-                failure = InputError(f'{INPUTS[nxt.key].name} at t = {nxt.time_ns * 1e-9:.9g} s: {exc}')
-                return False
-            if on_warning is not None:
-                for text in warnings:
-                    on_warning(nxt.time_ns, text)
-            nxt = pull(k)
-        return True
-
-    dt_ns = sim.params.integrator.dt_ns
-    total = max(0, -(-(duration_ns - sim.time_ns) // dt_ns))
-    nxt = pull(0)
-    while base < total and failure is None:
-        batch = sim.advance_many(min(block_ticks, total - base), before_tick)
-        if batch.states.shape[0]:
-            yield batch
-        base += batch.states.shape[0]
-    if failure is not None:
-        raise failure

@@ -5,10 +5,10 @@ duration, and writes the inputs and the outputs into one bag, with the parameter
 ``custom_data``. Inputs take effect at the first tick that starts at or after their time (as
 offline.ticks has it); the outputs of a tick are stamped with the time at its end.
 
-Two loops give the same bag. The batched one (the default with the compiled core) plans a block
-of ticks' inputs, runs them in one compiled call (Simulation.advance_many), computes the
-outputs of the whole block (Simulation.snapshots), packs each output's CDR for the block with
-numpy (cdr.OutputEncoder.pack_rows) and writes it in one go (BagWriter.write_rows). The
+Two loops give the same bag. The batched one (the default) drives offline.replay: it runs a block
+of ticks in one batched call, computes the outputs of the whole block (Simulation.snapshots),
+packs each output's CDR for the block with numpy (cdr.OutputEncoder.pack_rows) and writes it in
+one go (BagWriter.write_rows). The
 tick-by-tick one (``batch=False``) builds rosbags messages from each tick's snapshot and writes
 them one by one: the reference the batched loop is held to, byte for byte
 (test/bag/test_simulate.py).
@@ -30,7 +30,6 @@ from .. import config, markers
 from ..cdr import InputEncoder, OutputEncoder
 from ..core import Simulation, Snapshot
 from ..core.checks import number
-from ..core.jit import ENABLED as COMPILED
 from ..core.simulation import snapshot_of_row
 from ..errors import SimulateError
 from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, output_messages, resolve
@@ -76,7 +75,7 @@ class SimulateOptions:
     compression: Compression | None = None
     """MCAP chunk compression, 'zstd' or 'lz4'; None: none."""
     batch: bool = True
-    """Run the batched loop (needs the compiled core); False: tick by tick (the reference)."""
+    """Run the batched loop (offline.replay); False: tick by tick (the reference)."""
 
 
 class SimulateResult(NamedTuple):
@@ -203,7 +202,7 @@ def simulate(
         for t in OUTPUTS.values():
             writer.add_topic(resolve(t.name), t.msgtype)
         marks = _Markers(values, writer) if o.markers else None
-        loop = _batched if o.batch and COMPILED else _per_tick
+        loop = _batched if o.batch else _per_tick
         loop(Simulation(params), inputs, values, writer, duration_ns, period, marks, progress, warn)
     wall = time.monotonic() - progress.start
     return SimulateResult(out, duration, wall)
@@ -277,7 +276,7 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
 def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any], writer: BagWriter,
              duration_ns: int, period: int | None, marks: _Markers | None, progress: _Progress,
              warn: Callable[[str], None] | None) -> None:
-    """The batched loop: blocks of ticks in one compiled call, their outputs packed and written at once.
+    """The batched loop: blocks of ticks of offline.replay, their outputs packed and written at once.
 
     The writes come in the order of the tick-by-tick loop: an input message when the one before
     it is applied (the first before the first tick), a tick's outputs after it, then its markers.

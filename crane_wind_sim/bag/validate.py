@@ -69,7 +69,6 @@ import numpy as np
 from .. import config
 from ..core import JOINT_NAMES, Applied, InputError, ParameterError, SimParams, Simulation
 from ..core.crane import boom_tip
-from ..core.jit import ENABLED as COMPILED
 from ..core.rotation import quat_to_bryant
 from ..core.simulation import (
     S_BRYANT,
@@ -80,6 +79,7 @@ from ..core.simulation import (
     S_TIP,
     S_WIND,
     HeldInputs,
+    TickBatch,
     check_applied,
     command_arrays,
 )
@@ -87,14 +87,13 @@ from ..interface import (
     APPLIED,
     OUTPUTS,
     applied_joints,
-    apply_input,
     command_interfaces,
     input_key,
     input_topics,
     parameter_values,
     resolve,
 )
-from ..offline import BLOCK_TICKS
+from ..offline import InputMessage, Messages, Scheduled, replay, tick_count
 from .compare import (
     DEFAULT_TOLERANCE_PCT,
     EXACT_LIMITS,
@@ -113,7 +112,7 @@ from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .reader import bag_info, read_messages
 
 if TYPE_CHECKING:
-    from collections.abc import Callable, Sequence
+    from collections.abc import Callable, Iterator, Sequence
 
 TIME_BASES = ('auto', 'applied', 'log', 'receive', 'bag start')
 MAX_WIND_SHIFT_TICKS = 50
@@ -586,33 +585,13 @@ def _align_wind(
 # Re-simulating ----------------------------------------------------------------------------
 
 
-class _Rows:
-    """The snapshots of a re-simulation, collected into a _Run."""
-
-    def __init__(self) -> None:
-        self.rows: list[tuple] = []
-        self.blocks: list[tuple[np.ndarray, np.ndarray]] = []
-
-    def add(self, s: Any) -> None:
-        """Add a tick's snapshot."""
-        self.rows.append((s.time_ns, s.position, s.orientation, s.rope_force, s.joint_positions,
-                          s.bryant_angles, s.wind, s.boom_tip))
-
-    def add_block(self, times_ns: np.ndarray, rows: np.ndarray) -> None:
-        """Add the snapshot rows (Simulation.snapshots) of a block of ticks."""
-        self.blocks.append((times_ns, rows))
-
-    def run(self) -> _Run:
-        """Return the run: the blocks' rows, or the snapshots, in order (one or the other)."""
-        if self.blocks:
-            t = np.concatenate([b[0] for b in self.blocks])
-            rows = np.concatenate([b[1] for b in self.blocks])
-            cols = [(S_POSITION, 3), (S_ORIENTATION, 4), (S_ROPE_FORCE, 3), (S_JOINT_POSITIONS, 4), (S_BRYANT, 3),
-                    (S_WIND, 3), (S_TIP, 3)]
-            return _Run(t, *(rows[:, c:c + w].copy() for c, w in cols))
-        r = self.rows
-        return _Run(np.array([x[0] for x in r], dtype=np.int64),
-                    *(np.array([x[i] for x in r], dtype=float) for i in range(1, 8)))
+def _collect(sim: Simulation, blocks: Iterator[TickBatch]) -> _Run:
+    """Return the run of replay()'s blocks: each block's snapshot rows, taken as it comes."""
+    parts = [(batch.times_ns(), sim.snapshots(batch)) for batch in blocks]
+    rows = np.concatenate([p[1] for p in parts])
+    cols = [(S_POSITION, 3), (S_ORIENTATION, 4), (S_ROPE_FORCE, 3), (S_JOINT_POSITIONS, 4), (S_BRYANT, 3),
+            (S_WIND, 3), (S_TIP, 3)]
+    return _Run(np.concatenate([p[0] for p in parts]), *(rows[:, c:c + w].copy() for c, w in cols))
 
 
 def _resimulate(bag: Path, plan: _Plan, *, duration_ns: int) -> tuple[_Run, int, int]:
@@ -622,21 +601,11 @@ def _resimulate(bag: Path, plan: _Plan, *, duration_ns: int) -> tuple[_Run, int,
         return run, 0, changes
     values = plan.values
     sim = Simulation(config.to_sim_params(values))
-    rows = _Rows()
-    invalid = 0
-    k = 0
-    inputs = plan.inputs
-    while sim.time_ns < duration_ns:
-        while k < len(inputs) and inputs[k][0] <= sim.time_ns:
-            try:
-                apply_input(sim, inputs[k][1], inputs[k][2],
-                            command_interface=values['command_interface'],
-                            joint_interfaces=command_interfaces(values), frame_id=values['frame_id'])
-            except InputError:
-                invalid += 1  # the node ignores it too
-            k += 1
-        rows.add(sim.step())
-    return rows.run(), invalid, 0
+    invalid = []  # the node ignores them too
+    feed = Messages([InputMessage(*m) for m in plan.inputs], command_interface=values['command_interface'],
+                    joint_interfaces=command_interfaces(values), frame_id=values['frame_id'],
+                    on_invalid=lambda m, exc: invalid.append(m))
+    return _collect(sim, replay(sim, feed, ticks=tick_count(sim, duration_ns))), len(invalid), 0
 
 
 class _Schedule(NamedTuple):
@@ -690,32 +659,18 @@ def _replay_applied(
 
     As the node: at each tick, first the parameter changes that take effect at its start (the
     core's parameters are replaced where they differ), then the applied commands and wind, then
-    the tick with them. With the compiled core the ticks between two parameter changes go in
-    blocks of one compiled call (Simulation.advance_ticks: the numbers of Simulation.step, to
-    the last bit); without it tick by tick.
+    the tick with them, in blocks of offline.replay (the numbers of Simulation.step, to the last bit).
     """
     sim = Simulation(config.to_sim_params(values))
     dt_ns = sim.params.integrator.dt_ns
     ticks = -(-duration_ns // dt_ns)
     plan = _schedule(bag, values, applied, ticks, dt_ns, sim.applied())
-    rows = _Rows()
-    if not COMPILED:
-        for k, a in enumerate(plan.applied):
-            if k in plan.params:
-                sim.set_params(plan.params[k])
-            rows.add(sim.step(a))
-        return rows.run(), len(plan.params)
     commands = [command_arrays(a) for a in plan.applied]
     modes = np.array([c[0] for c in commands], dtype=np.int64).reshape(ticks, -1)
     held_values = np.array([c[1] for c in commands], dtype=np.float64).reshape(ticks, -1)
     winds = np.array([a.wind for a in plan.applied], dtype=np.float64).reshape(ticks, 3)
-    cuts = sorted({0, ticks, *plan.params, *range(0, ticks, BLOCK_TICKS)})
-    for k0, k1 in zip(cuts, cuts[1:]):
-        if k0 in plan.params:
-            sim.set_params(plan.params[k0])
-        batch = sim.advance_ticks(HeldInputs(modes[k0:k1], held_values[k0:k1], winds[k0:k1]))
-        rows.add_block(batch.times_ns(), sim.snapshots(batch))
-    return rows.run(), len(plan.params)
+    feed = Scheduled(HeldInputs(modes, held_values, winds), plan.params)
+    return _collect(sim, replay(sim, feed, ticks=ticks)), len(plan.params)
 
 
 def _checked_changes(changes: dict[str, Any]) -> dict[str, Any]:

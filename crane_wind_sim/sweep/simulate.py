@@ -24,7 +24,6 @@ from ..core import Simulation
 from ..core.actuator import HOLD, VELOCITY
 from ..core.aero import profile_factor
 from ..core.crane import boom_tip
-from ..core.jit import ENABLED as COMPILED
 from ..core.params import JOINT_NAMES, SimParams
 from ..core.simulation import (
     ABSURD_WIND,
@@ -275,7 +274,7 @@ def simulate_run(spec: SweepSpec, run: RunDef, *, batch: bool = True) -> dict[st
     at_rest = [REST_FRACTION * lim.max_velocity for lim in params.crane.limits]
 
     speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
-    look = _look_batched if batch and COMPILED else _look_per_tick
+    look = _look_batched if batch else _look_per_tick
     sample_t, tension, position, rope, rest, slack = look(sim, params, wind, moves, n, dt, stride, refresh, tip_wind,
                                                 at_rest, speeds)
 
