@@ -164,8 +164,9 @@ def replay(sim: Simulation, feed: Feed, *, ticks: int, block_ticks: int = BLOCK_
     while done < ticks and not feed.stopped:
         held = feed.plan(sim, done, min(block_ticks, ticks - done))
         n = held.winds.shape[0]
-        if n:
-            yield sim.advance_ticks(held)
+        if not n:
+            break
+        yield sim.advance_ticks(held)
         done += n
     feed.finish()
 
