@@ -427,8 +427,7 @@ def _ros_errors() -> Iterator[None]:
 
 
 def _validate_parser(sub: Any) -> None:
-    from .bag.compare import DEFAULT_TOLERANCE_PCT
-    from .bag.validate import TIME_BASES
+    from .bag.validate import DEFAULT_TOLERANCE_PCT, TimeBase
 
     p = sub.add_parser(
         'validate', help='re-simulate a bag from its inputs and compare with its recorded outputs',
@@ -471,7 +470,7 @@ def _validate_parser(sub: Any) -> None:
     p.add_argument('--reference', default=None, metavar='TOPIC',
                    help='compare against measured load poses on TOPIC (PoseStamped, PointStamped, ...) '
                    'instead of load/pose')
-    p.add_argument('--time-base', choices=[x.replace(' ', '-') for x in TIME_BASES], default='auto',
+    p.add_argument('--time-base', choices=[b.value for b in TimeBase], default=TimeBase.AUTO.value,
                    help="when the inputs take effect: applied (the node's ~/applied/* topics: exact), log "
                    '(log time is sim time), receive (recorded from the live node, approximate), bag-start '
                    '(no simulator outputs); default: auto, applied where the bag allows it')
@@ -486,8 +485,7 @@ def _validate_parser(sub: Any) -> None:
 
 def validate(args: argparse.Namespace) -> int:
     """Validate a bag; print the report; return 0 if it passes, 1 if not."""
-    from .bag.compare import Tolerances
-    from .bag.validate import compare_runs, format_report
+    from .bag.validate import Tolerances, compare_runs, format_report
     from .bag.validate import validate as run_validation
 
     tolerances = Tolerances(args.tolerance, args.tolerance_position, args.tolerance_angle, args.tolerance_tension)
@@ -498,7 +496,7 @@ def validate(args: argparse.Namespace) -> int:
     else:
         report = run_validation(
             args.bag, params=args.params, overrides=args.param, tolerances=tolerances,
-            reference=args.reference, time_base=args.time_base.replace('-', ' '),
+            reference=args.reference, time_base=args.time_base,
             namespace=args.namespace, plots=plots, align_wind=not args.no_wind_alignment,
             progress=lambda text: print(f'{PROG}: {text}', file=sys.stderr, flush=True),
         )

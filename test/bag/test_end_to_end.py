@@ -17,10 +17,9 @@ import yaml
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
-from crane_wind_sim.bag.compare import Tolerances
 from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.bag.shipped import ANEMOMETER_BAG, CRANE_GUSTS_BAG
-from crane_wind_sim.bag.validate import format_report, validate
+from crane_wind_sim.bag.validate import Tolerances, format_report, validate
 from crane_wind_sim.resources import share_path
 
 from .ros_support import ROOT, Command, Probe, matched, probe

@@ -18,11 +18,11 @@ from crane_wind_sim.bag import (
     read_messages,
     read_raw,
 )
-from crane_wind_sim.bag.compare import Tolerances, variation
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from crane_wind_sim.bag.qos import dump_qos
 from crane_wind_sim.bag.shipped import GOLDEN_BAGS
 from crane_wind_sim.bag.validate import compare_runs, format_report, validate
+from crane_wind_sim.bag.validate.scales import Tolerances, variation
 from crane_wind_sim.cli import main
 from crane_wind_sim.interface import TYPESTORE
 from crane_wind_sim.resources import share_path

@@ -7,10 +7,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..core import JOINT_NAMES
+from ...core import JOINT_NAMES
 
 if TYPE_CHECKING:
-    from .compare import Variation
+    from .scales import Variation
 
 _DPI = 110
 

@@ -1,8 +1,6 @@
-"""Errors and their scales: how one run is judged against another (validate, compare_runs).
+"""Errors and their scales: how one run is judged against another at common sample times.
 
-Pure numerics on arrays of samples; no bag I/O. The scales (see bag/validate.py's module doc):
-position against the swing about the boom tip, orientation in degrees against the largest
-recorded rotation, tension against the load's weight, each joint against its recorded range.
+Pure numerics on arrays of samples, no bag I/O; the scales and the pass test: docs/bags.md.
 """
 
 from __future__ import annotations
@@ -12,9 +10,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..core import JOINT_NAMES
-from ..core.rotation import quat_to_bryant
-from .errors import BagError
+from ...core import JOINT_NAMES
+from ...core.rotation import quat_to_bryant
+from ..errors import BagError
 
 DEFAULT_TOLERANCE_PCT = 1.0
 """Default pass limit: each quantity's maximum error, percent of its scale."""
@@ -105,7 +103,6 @@ class Variation(NamedTuple):
         return float(np.sqrt(np.mean(self.percent**2))) if self.percent.size else math.nan
 
 
-
 def interpolate(times: np.ndarray, at: np.ndarray, columns: np.ndarray) -> np.ndarray:
     """Interpolate columns sampled at times (ns) at the times at."""
     t = times.astype(float)
@@ -146,31 +143,10 @@ class Side(NamedTuple):
     bryant: np.ndarray | None
 
 
-
 def swing_scale(rec_p: np.ndarray, tip: np.ndarray) -> tuple[float, str]:
     """Return the swing (largest peak-to-peak of the load relative to the tip) and its description."""
     swing = float(np.max(np.ptp(rec_p - tip, axis=0)))
     return max(swing, POSITION_FLOOR_M), f'swing {swing:.4g} m about the boom tip (at least {POSITION_FLOOR_M:g})'
-
-
-def pose_quantities(
-    t_ns: np.ndarray, sim: Side, rec_p: np.ndarray, rec_q: np.ndarray | None, tip: np.ndarray,
-    tol: Tolerances, quantities: list[Quantity], overlays: dict[str, Any],
-) -> Variation:
-    """Append the position and orientation quantities (and overlays); return the Fig. 10 variation."""
-    scale, scale_is = swing_scale(rec_p, tip)
-    quantities.append(quantity('position', 'm', np.linalg.norm(sim.position - rec_p, axis=1), scale, scale_is, tol))
-    t = t_ns.astype(float)
-    overlays['position'] = (t * 1e-9, sim.position, rec_p)
-    if rec_q is not None and sim.orientation is not None:
-        turn = float(np.max(angle_deg(rec_q, np.repeat(rec_q[:1], len(rec_q), axis=0))))
-        quantities.append(quantity(
-            'orientation', 'deg', angle_deg(sim.orientation, rec_q), max(turn, ANGLE_FLOOR_DEG),
-            f'largest recorded rotation {turn:.4g} deg (at least {ANGLE_FLOOR_DEG:g})', tol,
-        ))
-        rec_b = np.array([quat_to_bryant(tuple(q)) for q in rec_q])
-        overlays['orientation'] = (t * 1e-9, sim.bryant, rec_b)
-    return variation(t, sim.position[:, 0], rec_p[:, 0])
 
 
 def tension_quantity(sim_f: np.ndarray, rec_f: np.ndarray, weight: float, tol: Tolerances) -> Quantity:
@@ -192,3 +168,43 @@ def joint_quantities(sim_j: np.ndarray, rec_j: np.ndarray, tol: Tolerances) -> l
     return out
 
 
+class Judgement:
+    """The quantities of one run judged against another (simulated against recorded), their overlays and dX."""
+
+    def __init__(self, tol: Tolerances) -> None:
+        self.tol = tol
+        self.quantities: list[Quantity] = []
+        self.overlays: dict[str, Any] = {}
+        """Overlay name -> (time s, simulated, recorded), for overlay.draw."""
+        self.variation: Variation | None = None
+        self.wind_ticks: tuple[int, int] | None = None
+        """(ticks whose wind at the load differs from the recorded load/wind, ticks compared)."""
+
+    def pose(self, t_ns: np.ndarray, sim: Side, rec_p: np.ndarray, rec_q: np.ndarray | None,
+             tip: np.ndarray) -> None:
+        """Judge the position (on the swing about tip) and the orientation; take the Fig. 10 variation."""
+        tol = self.tol
+        scale, scale_is = swing_scale(rec_p, tip)
+        self.quantities.append(
+            quantity('position', 'm', np.linalg.norm(sim.position - rec_p, axis=1), scale, scale_is, tol))
+        t = t_ns.astype(float)
+        self.overlays['position'] = (t * 1e-9, sim.position, rec_p)
+        if rec_q is not None and sim.orientation is not None:
+            turn = float(np.max(angle_deg(rec_q, np.repeat(rec_q[:1], len(rec_q), axis=0))))
+            self.quantities.append(quantity(
+                'orientation', 'deg', angle_deg(sim.orientation, rec_q), max(turn, ANGLE_FLOOR_DEG),
+                f'largest recorded rotation {turn:.4g} deg (at least {ANGLE_FLOOR_DEG:g})', tol,
+            ))
+            rec_b = np.array([quat_to_bryant(tuple(q)) for q in rec_q])
+            self.overlays['orientation'] = (t * 1e-9, sim.bryant, rec_b)
+        self.variation = variation(t, sim.position[:, 0], rec_p[:, 0])
+
+    def tension(self, t_ns: np.ndarray, sim_f: np.ndarray, rec_f: np.ndarray, weight: float) -> None:
+        """Judge the rope force against the load's weight."""
+        self.quantities.append(tension_quantity(sim_f, rec_f, weight, self.tol))
+        self.overlays['tension'] = (t_ns * 1e-9, np.linalg.norm(sim_f, axis=1), np.linalg.norm(rec_f, axis=1))
+
+    def joints(self, t_ns: np.ndarray, sim_j: np.ndarray, rec_j: np.ndarray) -> None:
+        """Judge each joint's position against its recorded range."""
+        self.quantities += joint_quantities(sim_j, rec_j, self.tol)
+        self.overlays['joints'] = (t_ns * 1e-9, sim_j, rec_j)
