@@ -20,9 +20,9 @@ import yaml
 
 from .core import safety
 from .core.checks import LARGEST
-from .core.errors import ParameterError
 from .core.params import SimParams
 from .core.schema import PARAMETERS, ROS_TYPES, SMALLEST_RATE_HZ, SPECS, ParamSpec, from_values, wind_direction
+from .errors import ParameterError
 
 __all__ = [
     'NODE_NAME', 'PARAMETERS', 'ROS_TYPES', 'SMALLEST_RATE_HZ', 'SPECS', 'ParamSpec', 'check_double', 'check_value',

@@ -175,8 +175,8 @@ def test_every_module_has_a_layer() -> None:
 
 def test_the_graph_is_read() -> None:
     """The reader sees relative, absolute and function-level imports (a check of the checker)."""
-    assert 'core.errors' in GRAPH['core.params']  # from .errors import ParameterError
-    assert 'errors' in GRAPH['core.errors']  # from ..errors import ...
+    assert 'core.load' in GRAPH['core.kernel']  # from .load import ...
+    assert 'errors' in GRAPH['core.params']  # from ..errors import ParameterError
     assert 'bag.play' in GRAPH['cli']  # inside a function: from .bag.play import ...
     assert 'ros.executable' not in GRAPH['ros.node']  # only in its __main__ block
     assert 'cli' in GRAPH['__main__']

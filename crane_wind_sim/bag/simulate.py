@@ -5,10 +5,10 @@ duration, and writes the inputs and the outputs into one bag, with the parameter
 ``custom_data``. Inputs take effect at the first tick that starts at or after their time (as
 offline.ticks has it); the outputs of a tick are stamped with the time at its end.
 
-Two loops give the same bag. The batched one (the default with the compiled core) plans a block
-of ticks' inputs, runs them in one kernel call (Simulation.advance), computes the
-outputs of the whole block (Simulation.fill), packs each output's CDR for the block with
-numpy (cdr.OutputEncoder.pack_rows) and writes it in one go (BagWriter.write_rows). The
+Two loops give the same bag. The batched one (the default) drives offline.replay: it runs a block
+of ticks in one batched call, computes the outputs of the whole block (Simulation.snapshots),
+packs each output's CDR for the block with numpy (cdr.OutputEncoder.pack_rows) and writes it in
+one go (BagWriter.write_rows). The
 tick-by-tick one (``batch=False``) builds rosbags messages from each tick's snapshot and writes
 them one by one: the reference the batched loop is held to, byte for byte
 (test/bag/test_simulate.py).
@@ -30,16 +30,15 @@ from .. import config, markers
 from ..cdr import InputEncoder, OutputEncoder, output_messages
 from ..core import Simulation, Snapshot
 from ..core.checks import number
-from ..core.jit import ENABLED as COMPILED
 from ..errors import SimulateError
 from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
 from ..offline import InputMessage, batches, run
 from ..package import __version__
 from ..scenarios import DEFAULT_SCENARIO, SCENARIOS
+from ..typestore import jazzy_typestore
 from .keys import PARAMS_KEY
 from .qos import qos_profile
 from .reader import read_messages
-from .typestore import jazzy_typestore
 from .writer import BagWriter, Compression, Storage
 
 MAX_DURATION_S = 1.0e7
@@ -75,7 +74,7 @@ class SimulateOptions:
     compression: Compression | None = None
     """MCAP chunk compression, 'zstd' or 'lz4'; None: none."""
     batch: bool = True
-    """Run the batched loop (needs the compiled core); False: tick by tick (the reference)."""
+    """Run the batched loop (offline.replay); False: tick by tick (the reference)."""
 
 
 class SimulateResult(NamedTuple):
@@ -202,7 +201,7 @@ def simulate(
         for output in OUTPUTS.values():
             writer.add_topic(resolve(output.name), output.msgtype)
         marks = _Markers(values, writer) if o.markers else None
-        loop = _batched if o.batch and COMPILED else _per_tick
+        loop = _batched if o.batch else _per_tick
         loop(Simulation(params), inputs, values, writer, duration_ns, period, marks, progress, warn)
     wall = time.monotonic() - progress.start
     return SimulateResult(out, duration, wall)
@@ -276,7 +275,7 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
 def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any], writer: BagWriter,
              duration_ns: int, period: int | None, marks: _Markers | None, progress: _Progress,
              warn: Callable[[str], None] | None) -> None:
-    """The batched loop: blocks of ticks in one compiled call, their outputs packed and written at once.
+    """The batched loop: blocks of ticks of offline.replay, their outputs packed and written at once.
 
     The writes come in the order of the tick-by-tick loop: an input message when the one before
     it is applied (the first before the first tick), a tick's outputs after it, then its markers.

@@ -14,11 +14,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..errors import DivergenceError, InputError
 from .actuator import HOLD, VELOCITY
 from .aero import profile_factor
 from .crane import boom_tip
 from .divergence import check_state
-from .errors import DivergenceError, InputError
 from .inputs import ABSURD_WIND, joint_index
 from .jit import jit
 from .kernel import A_CRANE, A_TIP, A_WIND, WIND, piece_args, state_ok, tick, tip_reading_scale

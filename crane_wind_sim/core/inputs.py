@@ -15,8 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import InputError
 from .actuator import HOLD, POSITION, VELOCITY
-from .errors import InputError
 from .params import JOINT_NAMES, SimParams
 
 Vec3 = tuple[float, float, float]

@@ -11,8 +11,8 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
+from ..errors import ParameterError
 from . import schema
-from .errors import ParameterError
 from .schema import CORE_DEFAULTS as _D
 from .schema import JOINT_NAMES, AnemometerMount, RopeModel, StalePolicy, WindProfile, check_fields
 

@@ -29,9 +29,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
+from ..errors import ParameterError
 from . import safety
 from .checks import _bound, choice, finite, non_negative, positive, vector
-from .errors import ParameterError
 from .wind import meteorological_to_enu
 
 ROS_TYPES: dict[str, int] = {

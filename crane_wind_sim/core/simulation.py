@@ -13,11 +13,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import InputError, IntegrationError
 from .actuator import POSITION, VELOCITY
 from .aero import profile_factor
 from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
-from .errors import InputError, IntegrationError
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
 from .kernel import DIVERGED, MIN_TIP_HEIGHT, O_DONE, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
 from .load import STATE_SIZE, LoadModel, RopeEnds
