@@ -71,7 +71,7 @@ setup(
     entry_points={
         'console_scripts': [
             'crane_sim = crane_wind_sim.ros.executable:run_simulator',
-            'crane-wind-sim = crane_wind_sim.cli:main',
+            'crane-wind-sim = crane_wind_sim.app.cli:main',
             'wind_publisher = crane_wind_sim.ros.wind_publisher:main',
             'cycle_publisher = crane_wind_sim.ros.cycle_publisher:main',
             'anti_sway = crane_wind_sim.ros.anti_sway:main',

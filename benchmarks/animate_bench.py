@@ -19,8 +19,8 @@ from pathlib import Path
 
 CHILD = """
 import resource, sys, time
-from crane_wind_sim.animate import animate_bag
-from crane_wind_sim.plot import plot_bag
+from crane_wind_sim.visualisation.animate import animate_bag
+from crane_wind_sim.visualisation.plot import plot_bag
 bag, out, speed = sys.argv[1], sys.argv[2], float(sys.argv[3])
 start = time.perf_counter()
 if speed > 0.0:
@@ -41,7 +41,7 @@ def _child(bag: Path, out: Path, speed: float) -> tuple[int, float, float]:
 
 def main() -> int:
     """Run the benchmark and print its table."""
-    from crane_wind_sim.cli import main as cli
+    from crane_wind_sim.app.cli import main as cli
 
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'cycle'

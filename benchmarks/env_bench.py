@@ -16,7 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 import crane_wind_sim
-from crane_wind_sim.envs import CraneWindVectorEnv
+from crane_wind_sim.design.envs import CraneWindVectorEnv
 
 KWARGS = {'wind': 'kaimal:mean=10,class=B', 'episode_s': 30.0}
 

@@ -51,7 +51,7 @@ def first_pose_s(package_parent: Path) -> tuple[float, str]:
     got: list[float] = []
     probe.create_subscription(PoseStamped, '/load/pose', lambda _m: got or got.append(time.perf_counter()), 10)
     start = time.perf_counter()
-    node = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim.ros.node'], cwd=package_parent, env=env,
+    node = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim.ros.executable'], cwd=package_parent, env=env,
                             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         while not got and time.perf_counter() - start < TIMEOUT_S and node.poll() is None:

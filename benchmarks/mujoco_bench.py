@@ -67,7 +67,7 @@ from crane_wind_sim import config
 from crane_wind_sim.core import SimParams
 from crane_wind_sim.core.crane import boom_tip
 from crane_wind_sim.core.jit import jit
-from crane_wind_sim.offline import InputMessage
+from crane_wind_sim.scenarios.offline import InputMessage
 
 ROPE_MASS = 1e-6
 """Mass of the rope capsule, kg (MuJoCo needs some; it moves the load by ~1e-8 m)."""

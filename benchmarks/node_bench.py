@@ -44,7 +44,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from crane_wind_sim import interface  # noqa: E402
+from crane_wind_sim.messages import interface  # noqa: E402
 from crane_wind_sim.ros.convert import message_class  # noqa: E402
 from crane_wind_sim.ros.launch import domain_ids  # noqa: E402
 
@@ -86,7 +86,7 @@ def sleep_loop(rate: float, seconds: float) -> tuple[float, float, float]:
 def node_command() -> list[str]:
     """Return the command that starts the executable (CRANE_SIM_EXECUTABLE overrides)."""
     exe = os.environ.get('CRANE_SIM_EXECUTABLE')
-    return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.node']
+    return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.executable']
 
 
 class Run:

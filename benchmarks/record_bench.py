@@ -52,7 +52,7 @@ def measure(rate_hz: float, seconds: float) -> dict[str, float]:
     env = {**os.environ, 'ROS_DOMAIN_ID': str(next(_domain)), 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / 'rec'
-        node = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim.ros.node', '--ros-args', '-p',
+        node = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim.ros.executable', '--ros-args', '-p',
                                  f'rate_hz:={rate_hz}'], env=env, stdin=subprocess.DEVNULL,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         recorder = subprocess.Popen([sys.executable, '-m', 'crane_wind_sim', 'record', '-o', str(bag)], env=env,

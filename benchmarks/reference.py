@@ -17,8 +17,8 @@ from crane_wind_sim import config
 from crane_wind_sim.bag.simulate import read_inputs
 from crane_wind_sim.core import Simulation, Snapshot
 from crane_wind_sim.core.stepper import Integrator, StepStats
-from crane_wind_sim.offline import InputMessage, batches, ticks
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
+from crane_wind_sim.scenarios.offline import InputMessage, batches, ticks
 
 T = TypeVar('T')
 

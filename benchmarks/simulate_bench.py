@@ -24,9 +24,9 @@ from pathlib import Path
 from crane_wind_sim.bag import BagWriter, read_messages
 from crane_wind_sim.bag.shipped import CRANE_GUSTS_BAG
 from crane_wind_sim.control.cycle import PAPER_CYCLE, scaled
-from crane_wind_sim.interface import INPUTS, input_topics, resolve
+from crane_wind_sim.messages.interface import INPUTS, input_topics, resolve
 from crane_wind_sim.resources import share_path
-from crane_wind_sim.scenarios import crane_cycle_commands
+from crane_wind_sim.scenarios.builtin import crane_cycle_commands
 
 CYCLE_S = 40.0
 OPTION_SETS: tuple[tuple[str, list[str] | None], ...] = (
@@ -68,7 +68,7 @@ def write_inputs(path: Path, duration: float) -> None:
 
 def run(argv: list[str]) -> tuple[float, float]:
     """Run the command once; return its wall time and CPU time, s."""
-    from crane_wind_sim.cli import main
+    from crane_wind_sim.app.cli import main
 
     start, cpu = time.perf_counter(), time.process_time()
     code = main(argv)

@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import timeit
 
-from crane_wind_sim import config, frames
-from crane_wind_sim.cdr import TfEncoder
+from crane_wind_sim import config
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.interface import serialize
+from crane_wind_sim.messages import frames
+from crane_wind_sim.messages.cdr import TfEncoder
+from crane_wind_sim.messages.interface import serialize
 
 
 def _best_us(fn: object, number: int) -> float:

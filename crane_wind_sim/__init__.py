@@ -18,8 +18,8 @@ def _register_env() -> None:
     if ENV_ID not in gymnasium.registry:
         gymnasium.register(
             id=ENV_ID,
-            entry_point='crane_wind_sim.envs.crane_wind:CraneWindEnv',
-            vector_entry_point='crane_wind_sim.envs.vector:CraneWindVectorEnv',
+            entry_point='crane_wind_sim.design.envs.crane_wind:CraneWindEnv',
+            vector_entry_point='crane_wind_sim.design.envs.vector:CraneWindVectorEnv',
             disable_env_checker=False,
         )
 
@@ -27,7 +27,7 @@ def _register_env() -> None:
 def __getattr__(name: str) -> Any:
     """Import linearize on first use (it needs the compiled core; the package's import stays light)."""
     if name in ('linearize', 'OperatingPoint', 'LinearModel'):
-        from . import linear
+        from .design import linear
 
         return getattr(linear, name)
     msg = f'module {__name__!r} has no attribute {name!r}'

@@ -29,8 +29,8 @@ from .core.jit import ENABLED
 
 def _live() -> None:
     """The node's tick and its packed outputs (ros/node.py)."""
-    from . import cdr, interface
     from .core import SimParams, Simulation
+    from .messages import cdr, interface
 
     sim = Simulation(SimParams())
     sim.command_velocity('slew', 0.1)
@@ -42,8 +42,8 @@ def _live() -> None:
 
 def _blocks() -> None:
     """Blocks of ticks and their rows (simulate, validate, the kit's lockstep)."""
-    from . import cdr, interface
     from .core import SimParams, Simulation
+    from .messages import cdr, interface
 
     sim = Simulation(SimParams())
     sim.command_velocity('slew', 0.1)

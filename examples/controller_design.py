@@ -29,7 +29,7 @@ from crane_wind_sim import linearize
 from crane_wind_sim.control import InputShaper, swing_frequency, zvd_impulses
 from crane_wind_sim.control.cycle import RAMP_S, Move, cycle_velocities
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.linear import minimal_state
+from crane_wind_sim.design.linear import minimal_state
 from crane_wind_sim.sweep.metrics import residual_swing
 
 MOVE = Move('slew', 1.0, 1.0 + (math.pi / 2) / 0.2 + RAMP_S, 0.2)

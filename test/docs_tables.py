@@ -10,7 +10,9 @@ import re
 import sys
 from pathlib import Path
 
-from crane_wind_sim import config, interface, markers
+from crane_wind_sim import config
+from crane_wind_sim.messages import interface, markers
+from test import layers
 
 ROOT = Path(__file__).resolve().parents[1]
 QOS = {
@@ -74,7 +76,8 @@ def parameters_table() -> str:
     return '\n'.join(rows)
 
 
-TABLES = {'topics': ('docs/interface.md', topics_table), 'parameters': ('docs/interface.md', parameters_table)}
+TABLES = {'topics': ('docs/interface.md', topics_table), 'parameters': ('docs/interface.md', parameters_table),
+          'layers': ('docs/layers.md', layers.markdown)}
 
 
 def region(name: str) -> re.Pattern[str]:

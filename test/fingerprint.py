@@ -52,7 +52,7 @@ def _sha(data: bytes) -> str:
 
 def _cli(argv: list[str], *, tmp: Path) -> tuple[int, str]:
     """Run crane-wind-sim in this process; return its exit code and stdout, tmp and the checkout's path replaced."""
-    from crane_wind_sim import cli
+    from crane_wind_sim.app import cli
 
     out = io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(io.StringIO()):
@@ -152,10 +152,10 @@ def _old_rows(rows: np.ndarray) -> bytes:
 
 def core(_: Path) -> dict[str, str]:
     """Digests of the core's paths: step(), tick by tick, in blocks, the batch, the env, linearize."""
-    from crane_wind_sim import cdr, interface
     from crane_wind_sim.core.batch import Batch
     from crane_wind_sim.core.simulation import Simulation
-    from crane_wind_sim.linear import linearize
+    from crane_wind_sim.design.linear import linearize
+    from crane_wind_sim.messages import cdr, interface
 
     out: dict[str, str] = {}
     n = 300
@@ -204,7 +204,7 @@ def core(_: Path) -> dict[str, str]:
 
 def env(_: Path) -> dict[str, str]:
     """The digest of a Gymnasium episode's observations and rewards."""
-    from crane_wind_sim.envs.crane_wind import CraneWindEnv
+    from crane_wind_sim.design.envs.crane_wind import CraneWindEnv
 
     e = CraneWindEnv()
     obs, info = e.reset(seed=3)

@@ -13,7 +13,7 @@ import numpy as np
 
 from crane_wind_sim.core import JOINT_NAMES, Snapshot
 from crane_wind_sim.core.rotation import quat_to_matrix
-from crane_wind_sim.interface import TYPESTORE
+from crane_wind_sim.messages.interface import TYPESTORE
 
 _T = TYPESTORE.types
 

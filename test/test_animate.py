@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from crane_wind_sim import markers
-from crane_wind_sim.animate import check_output, frame_times
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import read_messages
-from crane_wind_sim.cli import main
-from crane_wind_sim.markers import LEVEL_COLOURS, WindLevel
+from crane_wind_sim.messages import markers
+from crane_wind_sim.messages.markers import LEVEL_COLOURS, WindLevel
+from crane_wind_sim.visualisation.animate import check_output, frame_times
 
 POSE = '/load/pose'
 
@@ -181,7 +181,7 @@ def test_drawing_only_what_moves_gives_the_full_draw_pixel_for_pixel(short_bag: 
     each frame equals a full draw of the same scene, pixel for pixel, across the slew."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from crane_wind_sim.animate import _Scene, bag_values, states
+    from crane_wind_sim.visualisation.animate import _Scene, bag_values, states
 
     values, _ = bag_values(short_bag)
     shown = states(short_bag, values, speed=1.0, fps=10.0)

@@ -9,11 +9,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from crane_wind_sim import config, frames
-from crane_wind_sim.cdr import ClockPacker, InputEncoder, OutputEncoder, TfEncoder
+from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES, Simulation, Snapshot
 from crane_wind_sim.core.snapshot import empty_records, records
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, deserialize, serialize
+from crane_wind_sim.messages import frames
+from crane_wind_sim.messages.cdr import ClockPacker, InputEncoder, OutputEncoder, TfEncoder
+from crane_wind_sim.messages.interface import OUTPUTS, TYPESTORE, deserialize, serialize
 from crane_wind_sim.stamps import stamp, stamp_ns
 from test.reference_outputs import body_velocity, reference_messages
 

@@ -14,11 +14,11 @@ import yaml
 from scipy.optimize import brentq
 
 from crane_wind_sim import config
+from crane_wind_sim.app.cli import PARAMS_KEY, main
 from crane_wind_sim.bag import BagWriter, read_custom_data, read_messages
-from crane_wind_sim.cli import PARAMS_KEY, main
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, resolve
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.messages.interface import OUTPUTS, TYPESTORE, resolve
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 from crane_wind_sim.stamps import stamp_ns
 
 T = TYPESTORE.types

@@ -13,9 +13,9 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
+from crane_wind_sim.app.demo import ANIMATION, ANIMATION_SPEED, NAME
 from crane_wind_sim.bag import bag_info
 from crane_wind_sim.control import PAPER_CYCLE
-from crane_wind_sim.demo import ANIMATION, ANIMATION_SPEED, NAME
 
 from .faults.support import snapshot_counts
 from .processes import descendants, living, wait_until

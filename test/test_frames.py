@@ -12,8 +12,9 @@ import yaml
 from numpy.testing import assert_allclose
 from scipy.spatial.transform import Rotation
 
-from crane_wind_sim import config, frames
+from crane_wind_sim import config
 from crane_wind_sim.core import ParameterError, Simulation
+from crane_wind_sim.messages import frames
 
 
 def _run() -> tuple[Simulation, list]:

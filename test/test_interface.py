@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from crane_wind_sim.cdr import output_messages
 from crane_wind_sim.core import JOINT_NAMES, InputError, SimParams, Simulation
 from crane_wind_sim.core.rotation import quat_to_matrix
-from crane_wind_sim.interface import (
+from crane_wind_sim.messages.cdr import output_messages
+from crane_wind_sim.messages.interface import (
     INPUTS,
     OUTPUTS,
     TYPESTORE,

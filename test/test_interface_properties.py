@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from crane_wind_sim import config
-from crane_wind_sim.cdr import output_messages
 from crane_wind_sim.core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation, Snapshot
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, apply_input, deserialize, serialize
+from crane_wind_sim.messages.cdr import output_messages
+from crane_wind_sim.messages.interface import OUTPUTS, TYPESTORE, apply_input, deserialize, serialize
 from crane_wind_sim.stamps import stamp_ns
 
 T = TYPESTORE.types

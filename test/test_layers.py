@@ -1,21 +1,8 @@
-"""The package's imports point one way: down its layers, with no cycles (read from the source with ast).
+"""The package's imports point one way: down its layers (test/layers.py, docs/layers.md), with no cycles.
 
-    4  top        cli, demo, view (the live view: ros and bag pieces together), testing (the test kit), __main__
-    3  services   bag/, ros/, sweep/ (none of the three imports another), plot
-    2  models     config (parameters), interface, cdr, markers, typestore (messages), offline (the
-                  offline loop), scenarios, wind_data, wind_spec
-    1  physics    core/ (imports only itself, errors and stamps), control/ (the controllers: only
-                  itself, the core, errors and stamps)
-    0  base       errors (the error root), stamps (sim time: ns <-> stamps and seconds), resources,
-                  package (the version and the environment's id), process (children that die with
-                  their parent, the stop signals)
-
-The package's own ``__init__`` is the front door above them all: it registers the Gymnasium
-environment and hands out ``linearize`` on first use; nothing in the package imports it.
-
-A module imports its own layer or lower ones. Every import counts, those inside functions too;
-only the body of ``if __name__ == '__main__':`` is left out (running a module as a script is not
-importing it).
+The imports are read from the source with ast. A module imports its own layer or lower ones; every
+import counts, those inside functions too; only the body of ``if __name__ == '__main__':`` is left
+out (running a module as a script is not importing it).
 """
 
 from __future__ import annotations
@@ -23,26 +10,11 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+from test.layers import LAYERS, ONLY, SIBLINGS
+
 PACKAGE = Path(__file__).resolve().parents[1] / 'crane_wind_sim'
 NAME = PACKAGE.name
 
-LAYERS: dict[str, int] = {
-    '': 5, 'errors': 0, 'stamps': 0, 'resources': 0, 'package': 0, 'process': 0,
-    'core': 1, 'control': 1,
-    'config': 2, 'interface': 2, 'cdr': 2, 'markers': 2, 'typestore': 2, 'offline': 2, 'scenarios': 2,
-    'wind_data': 2, 'wind_spec': 2, 'frames': 2, 'linear': 2, 'urdf': 2,
-    'precompile': 2,
-    'bag': 3, 'ros': 3, 'sweep': 3, 'plot': 3, 'animate': 3, 'envs': 3, 'fmu': 3,
-    'cli': 4, 'demo': 4, 'view': 4, 'testing': 4, '__main__': 4,
-}
-"""Layer of each top-level module or subpackage of crane_wind_sim ('' is the package itself)."""
-ONLY: dict[str, set[str]] = {
-    'core': {'', 'errors', 'stamps', 'core'},  # no package code but the error root and the time module
-    'control': {'', 'errors', 'stamps', 'control', 'core'},
-}
-"""Groups that may import only these groups, whatever their layer allows."""
-SIBLINGS = {'bag', 'ros', 'sweep'}
-"""Subpackages of one layer that do not import each other."""
 KNOWN: dict[tuple[str, str], str] = {
 }
 """Imports against the rules that are being removed (by work in progress), with why they are allowed now."""
@@ -169,17 +141,26 @@ def _cycles() -> list[list[str]]:
 
 
 def test_every_module_has_a_layer() -> None:
-    """A new top-level module or subpackage must be given its place in LAYERS."""
+    """A new top-level module or subpackage must be given its place in test/layers.py."""
     assert sorted({_group(m) for m in MODULES} - set(LAYERS)) == []
+
+
+def test_the_layers_are_the_directories() -> None:
+    """Every subpackage is a group of the table, and the modules at the top are few and low (layers 0-2)."""
+    subpackages = {p.name for p in PACKAGE.iterdir() if (p / '__init__.py').is_file()}
+    top = {p.stem for p in PACKAGE.glob('*.py')} - {'__init__', '__main__'}
+    assert subpackages <= set(LAYERS), sorted(subpackages - set(LAYERS))
+    assert all(LAYERS[m] <= 2 for m in top), sorted(m for m in top if LAYERS[m] > 2)
 
 
 def test_the_graph_is_read() -> None:
     """The reader sees relative, absolute and function-level imports (a check of the checker)."""
     assert 'core.load' in GRAPH['core.kernel']  # from .load import ...
     assert 'errors' in GRAPH['core.params']  # from ..errors import ParameterError
-    assert 'bag.play' in GRAPH['cli']  # inside a function: from .bag.play import ...
-    assert 'ros.executable' not in GRAPH['ros.node']  # only in its __main__ block
-    assert 'cli' in GRAPH['__main__']
+    assert 'bag.play' in GRAPH['app.cli']  # inside a function: from ..bag.play import ...
+    assert 'ros.node' in GRAPH['ros.executable']  # inside a function: from .node import CraneSimNode
+    assert 'ros.executable' not in GRAPH['ros.node']  # the executable imports the node, not the other way
+    assert 'app.cli' in GRAPH['__main__']
 
 
 def test_imports_point_down_the_layers() -> None:

@@ -14,8 +14,8 @@ from crane_wind_sim import config, linearize
 from crane_wind_sim.control import InputShaper, swing_frequency, zvd_impulses
 from crane_wind_sim.control.cycle import RAMP_S, Move, cycle_velocities
 from crane_wind_sim.core import ParameterError, Simulation
-from crane_wind_sim.linear import OperatingPoint, minimal_state
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.design.linear import OperatingPoint, minimal_state
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 from crane_wind_sim.sweep.metrics import residual_swing
 
 

@@ -13,12 +13,13 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from crane_wind_sim import config, markers
+from crane_wind_sim import config
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import read_messages
-from crane_wind_sim.cli import main
 from crane_wind_sim.core import ParameterError, Simulation, Snapshot
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, deserialize, resolve, serialize
-from crane_wind_sim.markers import LEVEL_COLOURS, MarkerParams, WindLevel, marker_array, wind_level
+from crane_wind_sim.messages import markers
+from crane_wind_sim.messages.interface import OUTPUTS, TYPESTORE, deserialize, resolve, serialize
+from crane_wind_sim.messages.markers import LEVEL_COLOURS, MarkerParams, WindLevel, marker_array, wind_level
 from crane_wind_sim.stamps import stamp_ns
 
 ROOT = Path(__file__).resolve().parents[1]

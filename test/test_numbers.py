@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from crane_wind_sim import cli, config
+from crane_wind_sim import config
+from crane_wind_sim.app import cli
 from crane_wind_sim.core.checks import NumberError, number
 from crane_wind_sim.errors import CraneSimError, ParameterError
 from crane_wind_sim.sweep import load_spec
@@ -132,7 +133,7 @@ def test_a_rate_of_1e_minus_300_in_a_parameter_file_is_refused_by_the_node(tmp_p
     """The node refuses rate_hz: 1.0e-300 in a parameter file with exit 2 and one line naming it."""
     path = tmp_path / 'slow.yaml'
     path.write_text('/**/crane_wind_sim:\n  ros__parameters:\n    rate_hz: 1.0e-300\n')
-    result = subprocess.run([sys.executable, '-m', 'crane_wind_sim.ros.node', '--ros-args', '--params-file', str(path)],
+    result = subprocess.run([sys.executable, '-m', 'crane_wind_sim.ros.executable', '--ros-args', '--params-file', str(path)],
                             capture_output=True, text=True, timeout=120, check=False, stdin=subprocess.DEVNULL)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()

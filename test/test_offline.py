@@ -7,8 +7,8 @@ import numpy as np
 from crane_wind_sim import config
 from crane_wind_sim.bag.simulate import read_inputs
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.offline import InputMessage, batches, ticks
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
+from crane_wind_sim.scenarios.offline import InputMessage, batches, ticks
 
 
 def test_batches_are_the_ticks_of_ticks() -> None:

@@ -15,7 +15,7 @@ import yaml
 
 from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES
-from crane_wind_sim.urdf import crane_urdf
+from crane_wind_sim.messages.urdf import crane_urdf
 
 from .ros.topic_system import Block
 

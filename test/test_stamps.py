@@ -9,7 +9,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from crane_wind_sim import stamps
-from crane_wind_sim.interface import TYPESTORE
+from crane_wind_sim.messages.interface import TYPESTORE
 
 TIME = TYPESTORE.types['builtin_interfaces/msg/Time']
 

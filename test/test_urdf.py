@@ -21,7 +21,7 @@ from urdf_parser_py.urdf import URDF
 from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES, ParameterError
 from crane_wind_sim.core.crane import boom_tip
-from crane_wind_sim.urdf import URDF_PARAMETERS, crane_urdf
+from crane_wind_sim.messages.urdf import URDF_PARAMETERS, crane_urdf
 
 from .ros.topic_system import Block
 from .urdf_kinematics import forward, rotation

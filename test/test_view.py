@@ -27,8 +27,8 @@ from typing import Any
 import pytest
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from crane_wind_sim import frames
-from crane_wind_sim.view import schema_text
+from crane_wind_sim.messages import frames
+from crane_wind_sim.visualisation.view import schema_text
 
 from .ros.support import ROOT, Process, ros_args
 

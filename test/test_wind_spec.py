@@ -8,14 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import read_custom_data, read_messages
-from crane_wind_sim.cli import main
 from crane_wind_sim.core.wind import EOG_PERIOD, ExtremeOperatingGust, Kaimal, Ramp, Recorded
-from crane_wind_sim.interface import INPUTS, OUTPUTS, resolve
-from crane_wind_sim.scenarios import crane_cycle_wind
+from crane_wind_sim.messages.interface import INPUTS, OUTPUTS, resolve
+from crane_wind_sim.scenarios.builtin import crane_cycle_wind
+from crane_wind_sim.scenarios.wind_data import read_toa5
+from crane_wind_sim.scenarios.wind_spec import input_messages, messages, parse_wind_spec
 from crane_wind_sim.stamps import stamp_ns
-from crane_wind_sim.wind_data import read_toa5
-from crane_wind_sim.wind_spec import input_messages, messages, parse_wind_spec
 
 RECORD = Path('/work/shared/data/wind/TOA5_6843.ts_Above_2012_06_07_1245.dat')
 needs_record = pytest.mark.skipif(not RECORD.is_file(), reason='the shared anemometer record is not here')

@@ -7,7 +7,7 @@ Recording, playing and validating need rclpy or the simulator and live in their 
 from __future__ import annotations
 
 from ..errors import BagError
-from ..typestore import jazzy_typestore
+from ..messages.typestore import jazzy_typestore
 from .qos import DEFAULT_QOS, qos_profile
 from .reader import (
     BagInfo,

@@ -57,7 +57,7 @@ from std_srvs.srv import Trigger
 from .. import stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
-from ..interface import OUTPUTS, input_topics, resolve
+from ..messages.interface import OUTPUTS, input_topics, resolve
 from .reader import bag_info, read_messages, read_raw
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
 

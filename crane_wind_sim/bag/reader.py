@@ -15,7 +15,7 @@ from rosbags.interfaces import ConnectionExtRosbag2
 from rosbags.rosbag2 import Reader
 
 from ..errors import BagError, one_line
-from ..typestore import jazzy_typestore
+from ..messages.typestore import jazzy_typestore
 from .writer import STATE_KEY, STATE_RECORDING, is_being_written
 
 if TYPE_CHECKING:

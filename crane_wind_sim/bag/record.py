@@ -69,9 +69,9 @@ from rosgraph_msgs.msg import Clock
 from .. import config, stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
-from ..interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
+from ..messages.interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
+from ..messages.typestore import jazzy_typestore
 from ..package import __version__
-from ..typestore import jazzy_typestore
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
 from .runtime import install_stop_signals, log_line, message_class, restore_signals
 from .writer import BagWriter

@@ -1,4 +1,4 @@
-"""Rewrite the built-in scenarios' input bags from their definitions in crane_wind_sim.scenarios.
+"""Rewrite the built-in scenarios' input bags from their definitions in crane_wind_sim.scenarios.builtin.
 
 python -m crane_wind_sim.bag.scenario_inputs --wind-data TOA5 --out bags
 """
@@ -8,9 +8,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ..interface import INPUTS
-from ..offline import InputMessage
-from ..scenarios import (
+from ..messages.interface import INPUTS
+from ..scenarios.builtin import (
     CRANE_WIND_START_S,
     SCENARIOS,
     crane_cycle_commands,
@@ -18,6 +17,7 @@ from ..scenarios import (
     topic_name,
     wind_tunnel_inputs,
 )
+from ..scenarios.offline import InputMessage
 from .writer import BagWriter
 
 

@@ -28,16 +28,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .. import stamps
-from ..interface import INPUTS, OUTPUTS, resolve
-from ..typestore import jazzy_typestore
-from ..wind_data import read_toa5
+from ..messages.interface import INPUTS, OUTPUTS, resolve
+from ..messages.typestore import jazzy_typestore
+from ..scenarios.wind_data import read_toa5
 from .keys import SOURCE_KEY
 from .qos import dump_qos, qos_profile
 from .reader import bag_info, read_raw
 from .writer import BagWriter
 
 if TYPE_CHECKING:
-    from ..wind_data import WindRecord
+    from ..scenarios.wind_data import WindRecord
 
 ANEMOMETER_BAG = 'anemometer_2012_06_07'
 CRANE_GUSTS_BAG = 'anemometer_2012_06_07_crane_gusts'

@@ -26,16 +26,17 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .. import config, markers
-from ..cdr import InputEncoder, OutputEncoder, output_messages
+from .. import config
 from ..core import Simulation, Snapshot
 from ..core.checks import number
 from ..errors import SimulateError
-from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
-from ..offline import InputMessage, batches, run
+from ..messages import markers
+from ..messages.cdr import InputEncoder, OutputEncoder, output_messages
+from ..messages.interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
+from ..messages.typestore import jazzy_typestore
 from ..package import __version__
-from ..scenarios import DEFAULT_SCENARIO, SCENARIOS
-from ..typestore import jazzy_typestore
+from ..scenarios.builtin import DEFAULT_SCENARIO, SCENARIOS
+from ..scenarios.offline import InputMessage, batches, run
 from .keys import PARAMS_KEY
 from .qos import qos_profile
 from .reader import read_messages
@@ -102,7 +103,7 @@ def with_wind(inputs: list[InputMessage], spec: str | None, duration: float, fra
     """Return inputs with the wind of a wind_spec source in place of theirs (inputs unchanged without it)."""
     if spec is None:
         return inputs
-    from ..wind_spec import input_messages, parse_wind_spec
+    from ..scenarios.wind_spec import input_messages, parse_wind_spec
 
     wind = input_messages(parse_wind_spec(spec), duration=duration, frame_id=frame_id)
     kept = [m for m in inputs if m.key not in ('wind_speed', 'wind_velocity')]

@@ -19,7 +19,7 @@ from rosbags.rosbag2.storage_mcap import McapWriter
 from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
 
 from ..errors import BagError, one_line
-from ..typestore import jazzy_typestore
+from ..messages.typestore import jazzy_typestore
 from .qos import DEFAULT_QOS, parse_qos
 
 if TYPE_CHECKING:

@@ -54,11 +54,12 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .. import interface, stamps
+from .. import stamps
 from ..config import ParamSpec
 from ..control import swing_frequency, zv_impulses, zvd_impulses
 from ..core import JOINT_NAMES, InputError, ParameterError
 from ..core.checks import number
+from ..messages import interface
 from .executable import Usage, declare, run_node
 
 NODE_NAME = 'anti_sway'

@@ -45,11 +45,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from .. import interface, stamps
+from .. import stamps
 from ..config import ParamSpec
 from ..control import PAPER_CYCLE, RAMP_S, Move, cycle_velocities
 from ..core import JOINT_NAMES, ParameterError
 from ..core.checks import number
+from ..messages import interface
 from .executable import Usage, declare, run_node
 
 NODE_NAME = 'cycle_publisher'

@@ -31,6 +31,11 @@ from ..process import follow_parent, stop_signals
 
 N = TypeVar('N', bound=Node)
 
+SWITCH_INTERVAL_S = 0.0002
+"""The simulator's GIL switch interval, s: the longest its loop waits for a busy callback."""
+STOP_POLL_S = 0.5
+"""Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
+
 
 class Usage(NamedTuple):
     """What an executable's --help tells."""
@@ -226,7 +231,7 @@ def run_simulator(args: list[str] | None = None) -> int:
         0 after a clean stop, 2 if the arguments or parameters are invalid.
     """
     from .. import config
-    from .node import STOP_POLL_S, SWITCH_INTERVAL_S, CraneSimNode
+    from .node import CraneSimNode
 
     argv = sys.argv if args is None else args
     if args is None:
@@ -284,8 +289,8 @@ def run_simulator(args: list[str] | None = None) -> int:
 
 
 def simulator_usage() -> Usage:
-    """Return what crane_sim --help tells: config.PARAMETERS and the topics of crane_wind_sim.interface."""
-    from .. import interface, markers
+    """Return what crane_sim --help tells: config.PARAMETERS and the topics of crane_wind_sim.messages.interface."""
+    from ..messages import interface, markers
 
     groups: tuple[tuple[str, Iterable[interface.Topic | interface.Output]], ...] = (
         ('in', interface.INPUTS.values()), ('out', [*interface.OUTPUTS.values(), markers.TOPIC]),
@@ -297,3 +302,7 @@ def simulator_usage() -> Usage:
         [(d, t.name, t.msgtype) for d, topics in groups for t in topics],
         'docs/interface.md',
     )
+
+
+if __name__ == '__main__':  # python -m crane_wind_sim.ros.executable: the crane_sim executable
+    raise SystemExit(run_simulator())

@@ -53,7 +53,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
-from .. import cdr, config, interface, markers, stamps, urdf
+from .. import config, stamps
 from ..control import trajectory as tr
 from ..control.joy import JoyMap, Joystick
 from ..core import (
@@ -70,6 +70,7 @@ from ..core import (
 from ..core.kernel import MIN_TIP_HEIGHT
 from ..core.snapshot import empty_records
 from ..core.wind import GustMeter
+from ..messages import cdr, interface, markers, urdf
 from . import convert, diagnostics, parameters, sim_interfaces, tf, trajectories, wind
 from .diagnostics import Counts, TopicCounter
 from .loop import Loop
@@ -87,14 +88,10 @@ LISTENERS_S = 0.05
 """How often the loop looks up which outputs have subscribers, s of steady time (real time only)."""
 IDLE_S = 0.1
 """Longest sleep of the loop while paused, s (a resumption wakes it at once)."""
-SWITCH_INTERVAL_S = 0.0002
-"""The executable's GIL switch interval, s: the longest the loop waits for a busy callback."""
 QUEUE_SIZE = 10_000
 """Inputs held between ticks; past this the oldest are dropped (and counted)."""
 LOG_PERIOD_S = 1.0
 """At most one log line per input topic and kind of problem in this time, s."""
-STOP_POLL_S = 0.5
-"""Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
 
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 JOY_TOPIC = 'joy'
@@ -940,8 +937,3 @@ class CraneSimNode(Node):
         array = convert.diagnostic_array(statuses, time_ns=time_ns, hardware_id=self.get_fully_qualified_name())
         self._diagnostics_publisher.publish(array)
 
-
-if __name__ == '__main__':  # python -m crane_wind_sim.ros.node: the crane_sim executable
-    from .executable import run_simulator
-
-    raise SystemExit(run_simulator())

@@ -10,9 +10,10 @@ from typing import Any, NamedTuple
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from .. import config, markers
+from .. import config
 from ..core import ParameterError, SimParams
 from ..core.safety import LiftParams
+from ..messages import markers
 from .wind import Anemometer, parse_anemometers
 
 TYPES: dict[str, Parameter.Type] = {kind: Parameter.Type(code) for kind, code in config.ROS_TYPES.items()}

@@ -14,8 +14,8 @@ from typing import Any
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-from .. import frames, markers
-from ..cdr import TF_ROW_COLUMNS, TfEncoder
+from ..messages import frames, markers
+from ..messages.cdr import TF_ROW_COLUMNS, TfEncoder
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """tf2_ros's for /tf (DynamicBroadcasterQoS)."""

@@ -30,7 +30,7 @@ from ..core import InputError, ParameterError
 from ..core.inputs import ABSURD_WIND
 from ..core.wind import AnemometerReading, FusedWind, GustMeter, fuse, profile_scale
 from ..core.wind import wind_vector as core_wind_vector
-from ..interface import INPUTS
+from ..messages.interface import INPUTS
 
 Vec3 = tuple[float, float, float]
 

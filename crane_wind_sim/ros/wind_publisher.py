@@ -2,7 +2,7 @@
 
 Parameters (read-only):
 - `source` (string): a wind spec, e.g. `eog:mean=10,gust=6,start=5,topic=both,rate=20`; the
-  format is crane_wind_sim.wind_spec.SPEC_HELP (`crane-wind-sim simulate --help` prints it). It
+  format is crane_wind_sim.scenarios.wind_spec.SPEC_HELP (`crane-wind-sim simulate --help` prints it). It
   names the source, the direction, the topics and the rate.
 - `frame_id` (string, 'world'): frame of wind/velocity.
 - `use_sim_time` (ROS's own): which clock drives the source.
@@ -26,10 +26,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
-from .. import interface
 from ..config import ParamSpec
 from ..core import InputError, ParameterError
-from ..wind_spec import WindSpec, messages, parse_wind_spec
+from ..messages import interface
+from ..scenarios.wind_spec import WindSpec, messages, parse_wind_spec
 from .executable import Usage, declare, run_node
 
 NODE_NAME = 'wind_publisher'

@@ -56,7 +56,7 @@ class RunResult(NamedTuple):
 
 @lru_cache(maxsize=8)
 def _record(path: str, mode: str) -> Recorded:
-    from ..wind_spec import recorded_source
+    from ..scenarios.wind_spec import recorded_source
 
     return recorded_source(Path(path), mode=mode)
 

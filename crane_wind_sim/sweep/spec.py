@@ -48,7 +48,7 @@ from ..core.checks import NumberError, number
 from ..core.params import JOINT_NAMES
 from ..core.wind import EOG_PERIOD, TURBULENCE_CLASSES
 from ..errors import ParameterError, SpecError
-from ..scenarios import SCENARIOS
+from ..scenarios.builtin import SCENARIOS
 
 ParamSpec = config.ParamSpec
 

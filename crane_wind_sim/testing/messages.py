@@ -9,7 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import interface, stamps
+from .. import stamps
+from ..messages import interface
 
 _T = interface.TYPESTORE.types
 

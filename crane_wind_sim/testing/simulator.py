@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from .. import config, interface, stamps
+from .. import config, stamps
+from ..messages import interface
 from ..resources import share_path
 from ..ros.launch import Launched, isolated_domain
 from .messages import Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
@@ -56,7 +57,7 @@ class SimOptions(NamedTuple):
     """Run the node as a subprocess (the crane_sim executable) instead of in the test's process."""
     executable: tuple[str, ...] = ()
     """The command that starts the node (before --ros-args); default: $CRANE_SIM_EXECUTABLE,
-    else ``python -m crane_wind_sim.ros.node``."""
+    else ``python -m crane_wind_sim.ros.executable``."""
     outputs: tuple[str, ...] = DEFAULT_OUTPUTS
     """Output topics to subscribe to (interface.OUTPUTS keys)."""
     reliable_wind: bool | None = None
@@ -85,7 +86,7 @@ def _ros_value(value: Any) -> str:
 def node_command() -> list[str]:
     """Return the command that starts the simulator's executable (before its --ros-args)."""
     exe = os.environ.get('CRANE_SIM_EXECUTABLE')
-    return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.node']
+    return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.executable']
 
 
 class CraneSim:
@@ -659,7 +660,7 @@ class CraneSim:
         # A subscription shows in the graph before its end has matched the publishers, and what
         # is published before that is lost to it: wait until the recorder has written a message
         # of the kit (the handshake topic) and, from a subprocess, of the node (its /diagnostics).
-        from ..typestore import jazzy_typestore
+        from ..messages.typestore import jazzy_typestore
 
         mark = jazzy_typestore().types['std_msgs/msg/String'](data=f'recording {path}')
         handshake = self._publisher(RECORD_MARK_TOPIC, 'std_msgs/msg/String', wait=True)

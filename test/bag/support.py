@@ -11,7 +11,7 @@ import yaml
 
 from crane_wind_sim.bag import BagWriter, bag_info, jazzy_typestore, read_raw
 from crane_wind_sim.bag.qos import dump_qos
-from crane_wind_sim.interface import TYPESTORE
+from crane_wind_sim.messages.interface import TYPESTORE
 from crane_wind_sim.stamps import stamp
 
 if TYPE_CHECKING:

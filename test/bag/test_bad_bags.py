@@ -11,9 +11,9 @@ import yaml
 from mcap.writer import Writer as McapWriter
 from rosbags.rosbag2 import StoragePlugin, Writer
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import DEFAULT_QOS, STATE_KEY, BagWriter, jazzy_typestore
-from crane_wind_sim.cli import main
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 from .ros_support import run
 

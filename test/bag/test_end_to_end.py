@@ -50,7 +50,7 @@ def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> N
     node and the offline simulator step the same core with the same inputs.
     """
     bag = tmp_path / 'live'
-    node = Command(['--ros-args', '--params-file', str(TUNNEL)], module='crane_wind_sim.ros.node')
+    node = Command(['--ros-args', '--params-file', str(TUNNEL)], module='crane_wind_sim.ros.executable')
     recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.5'])
     player = Command(['play', str(share_path('bags', ANEMOMETER_BAG)), '--start-offset', '100',
                       '--playback-duration', str(PLAYED_S), '--start-paused'])
@@ -131,7 +131,7 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
     s = SETUPS[setup]
     bag = tmp_path / 'live'
     busy = subprocess.Popen([sys.executable, '-c', 'while True: pass'], stdin=subprocess.DEVNULL)
-    node = Command(['--ros-args', '--params-file', str(CRANE), *s['params']], module='crane_wind_sim.ros.node')
+    node = Command(['--ros-args', '--params-file', str(CRANE), *s['params']], module='crane_wind_sim.ros.executable')
     recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.5', *s['record']])
     player = Command(['play', str(share_path('bags', CRANE_GUSTS_BAG)), '--start-offset', '510',
                       '--playback-duration', '4', '--start-paused', *s['play']])

@@ -20,11 +20,11 @@ from rosbags.highlevel import AnyReader
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import STATE_KEY, BagError, jazzy_typestore, read_custom_data, read_messages
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, RECOVERED_KEY, SOURCE_KEY
 from crane_wind_sim.bag.record import RecordOptions, default_topics, record
 from crane_wind_sim.bag.writer import BagWriter
-from crane_wind_sim.cli import main
 
 from .ros_support import Command, in_thread, probe
 from .support import snapshot_count

@@ -11,6 +11,7 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import bag_info, read_custom_data, read_messages
 from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.bag.qos import dump_qos, qos_profile
@@ -21,9 +22,8 @@ from crane_wind_sim.bag.shipped import (
     GOLDEN_BAGS,
     anemometer_messages,
 )
-from crane_wind_sim.cli import main
 from crane_wind_sim.resources import share_path
-from crane_wind_sim.wind_data import read_toa5
+from crane_wind_sim.scenarios.wind_data import read_toa5
 
 BAGS = share_path('bags')
 TOA5 = Path(__file__).resolve().parents[3] / 'shared' / 'data' / 'wind' / 'TOA5_6843.ts_Above_2012_06_07_1245.dat'

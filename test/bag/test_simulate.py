@@ -10,9 +10,9 @@ from crane_wind_sim.bag import read_raw
 from crane_wind_sim.bag.reader import bag_info
 from crane_wind_sim.bag.simulate import SimulateError, SimulateOptions, simulate
 from crane_wind_sim.core import InputError
-from crane_wind_sim.interface import OUTPUTS, resolve
+from crane_wind_sim.messages.interface import OUTPUTS, resolve
 from crane_wind_sim.resources import share_path
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 
 def _both(tmp_path: Path, **options) -> tuple[bytes, bytes]:
@@ -75,7 +75,7 @@ def test_bad_options_are_one_line_errors(tmp_path: Path, options: dict, match: s
 def test_an_invalid_input_fails_both_loops_alike(tmp_path: Path) -> None:
     """A command of a joint that does not exist: the same InputError from both loops, no bag."""
     from crane_wind_sim.bag import BagWriter
-    from crane_wind_sim.interface import TYPESTORE
+    from crane_wind_sim.messages.interface import TYPESTORE
 
     T = TYPESTORE.types
     bag = tmp_path / 'inputs'

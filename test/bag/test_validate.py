@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pytest
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import (
     BagError,
     BagWriter,
@@ -22,10 +23,9 @@ from crane_wind_sim.bag.qos import dump_qos
 from crane_wind_sim.bag.shipped import GOLDEN_BAGS
 from crane_wind_sim.bag.validate import compare_runs, format_report, validate
 from crane_wind_sim.bag.validate.scales import Tolerances, variation
-from crane_wind_sim.cli import main
-from crane_wind_sim.interface import TYPESTORE
+from crane_wind_sim.messages.interface import TYPESTORE
 from crane_wind_sim.resources import share_path
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 from crane_wind_sim.stamps import stamp
 
 from .support import altered_poses, copy_bag, shift, twist
@@ -362,7 +362,7 @@ def test_against_compares_two_recorded_runs(tmp_path: Path, capsys: pytest.Captu
 def test_malformed_applied_inputs_are_a_bag_error(tmp_path: Path) -> None:
     """An applied joint with both a velocity and a position, or a NaN applied wind, is named with its topic."""
     from crane_wind_sim.core import Applied
-    from crane_wind_sim.interface import applied_messages, parameter_event
+    from crane_wind_sim.messages.interface import applied_messages, parameter_event
 
     good = Applied((0.0,) * 4, (math.nan,) * 4, (0.0, 0.0, 0.0))
     for bad, match in (
@@ -385,7 +385,7 @@ def test_malformed_applied_inputs_are_a_bag_error(tmp_path: Path) -> None:
 def _applied_bag(path: Path, parameter_events: list[tuple[int, Any]]) -> Path:
     """Write a bag of the applied topics at t = 0 and the given ~/applied/parameters events."""
     from crane_wind_sim.core import Applied
-    from crane_wind_sim.interface import applied_messages
+    from crane_wind_sim.messages.interface import applied_messages
 
     joints, wind = applied_messages(Applied((0.0,) * 4, (math.nan,) * 4, (0.0, 0.0, 0.0)), 0)
     with BagWriter(path) as writer:
@@ -406,7 +406,7 @@ def _applied_bag(path: Path, parameter_events: list[tuple[int, Any]]) -> Path:
 
 def test_an_applied_stream_that_starts_again_is_refused(tmp_path: Path) -> None:
     """Two first-tick parameter events (a ~/reset during the recording) are one run too many."""
-    from crane_wind_sim.interface import parameter_event
+    from crane_wind_sim.messages.interface import parameter_event
 
     first = parameter_event(0, '/crane_wind_sim', {'rate_hz': ('double', 100.0)}, first=True)
     bag = _applied_bag(tmp_path / 'twice', [(0, first), (0, first)])
@@ -416,7 +416,7 @@ def test_an_applied_stream_that_starts_again_is_refused(tmp_path: Path) -> None:
 
 def test_a_bad_applied_parameter_change_names_the_bag_and_the_time(tmp_path: Path) -> None:
     """A recorded runtime change the parameters refuse is a BagError with the bag, the topic and the stamp."""
-    from crane_wind_sim.interface import parameter_event
+    from crane_wind_sim.messages.interface import parameter_event
 
     first = parameter_event(0, '/crane_wind_sim', {'rate_hz': ('double', 100.0)}, first=True)
     change = parameter_event(500_000_000, '/crane_wind_sim', {'joints.slew.min': ('double', 9.0)}, first=False)

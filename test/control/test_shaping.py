@@ -17,7 +17,7 @@ from crane_wind_sim.control import (
     zvd_impulses,
 )
 from crane_wind_sim.core import Simulation
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 
 def test_cycle_velocities_are_the_papers() -> None:

@@ -11,7 +11,7 @@ import pytest
 from crane_wind_sim import config
 from crane_wind_sim.core import DivergenceError, IntegrationError, Simulation
 from crane_wind_sim.core.snapshot import records
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 
 def _params(*overrides: str):

@@ -10,7 +10,7 @@ import pytest
 from crane_wind_sim import config
 from crane_wind_sim.core import InputError, Simulation
 from crane_wind_sim.core.batch import Batch
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 from crane_wind_sim.sweep.metrics import rope_angles
 
 

@@ -15,7 +15,7 @@ from crane_wind_sim.core.divergence import check_state, kinetic_energy, kinetic_
 from crane_wind_sim.core.inputs import ABSURD_WIND
 from crane_wind_sim.core.kernel import MIN_TIP_HEIGHT
 from crane_wind_sim.core.stepper import BUDGET, NON_FINITE, StepStats, check
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 
 def bound(params) -> float:

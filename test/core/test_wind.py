@@ -36,7 +36,7 @@ from crane_wind_sim.core.wind import (
     to_world,
     turbulence_intensity,
 )
-from crane_wind_sim.scenarios import wind_tunnel_inputs
+from crane_wind_sim.scenarios.builtin import wind_tunnel_inputs
 from crane_wind_sim.stamps import NS_PER_S as S
 
 # Extreme operating gust ----------------------------------------------------------------------

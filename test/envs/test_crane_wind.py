@@ -12,13 +12,13 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import crane_wind_sim
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import BagWriter, read_messages
-from crane_wind_sim.cli import main
 from crane_wind_sim.control.cycle import cycle_velocities
 from crane_wind_sim.core import ParameterError
-from crane_wind_sim.envs import OBSERVATION_NAMES, CraneWindEnv, SlewToTarget
-from crane_wind_sim.interface import INPUTS, resolve
-from crane_wind_sim.scenarios import SCENARIOS, crane_cycle_commands
+from crane_wind_sim.design.envs import OBSERVATION_NAMES, CraneWindEnv, SlewToTarget
+from crane_wind_sim.messages.interface import INPUTS, resolve
+from crane_wind_sim.scenarios.builtin import SCENARIOS, crane_cycle_commands
 
 CRANE = str(SCENARIOS['paper-crane-cycle'].param_path())
 

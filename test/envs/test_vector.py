@@ -6,8 +6,8 @@ import gymnasium as gym
 import numpy as np
 
 import crane_wind_sim
-from crane_wind_sim.envs import CraneWindEnv, CraneWindVectorEnv
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.design.envs import CraneWindEnv, CraneWindVectorEnv
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 
 CRANE = str(SCENARIOS['paper-crane-cycle'].param_path())
 

@@ -39,13 +39,13 @@ import numpy as np
 import yaml
 from std_srvs.srv import Trigger
 
-from crane_wind_sim import interface
 from crane_wind_sim.bag import bag_info, read_messages
 from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.control.cycle import PAPER_CYCLE, cycle_velocities, scaled
 from crane_wind_sim.core import JOINT_NAMES
 from crane_wind_sim.core.rotation import quat_to_matrix
 from crane_wind_sim.core.wind import TURBULENCE_CLASSES, Kaimal
+from crane_wind_sim.messages import interface
 from crane_wind_sim.stamps import stamp, stamp_ns
 
 from ..ros.support import RELIABLE_WIND, ROOT, running

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 import yaml
 
-from crane_wind_sim import interface
+from crane_wind_sim.messages import interface
 from crane_wind_sim.ros.launch import Launched, LaunchTimeout
 from crane_wind_sim.stamps import stamp
 
@@ -123,8 +123,8 @@ class Child(Launched):
 
 
 def node_process(params: Mapping[str, Any] | None = None) -> Child:
-    """Start the node (python -m crane_wind_sim.ros.node) with -p parameters."""
-    args = ['-m', 'crane_wind_sim.ros.node', '--ros-args']
+    """Start the node (python -m crane_wind_sim.ros.executable) with -p parameters."""
+    args = ['-m', 'crane_wind_sim.ros.executable', '--ros-args']
     for name, value in (params or {}).items():
         text = str(value).lower() if isinstance(value, bool) else str(value)
         args += ['-p', f'{name}:={text}']

@@ -17,8 +17,8 @@ import pytest
 from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import String
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import STATE_KEY, BagError, read_custom_data, read_messages
-from crane_wind_sim.cli import main
 from crane_wind_sim.testing.messages import stamp_ns
 
 from ..ros.support import RELIABLE, probing
@@ -187,6 +187,6 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
 
 def stamp_ns_of(data: bytes) -> int:
     """Return the stamp of a raw PoseStamped, ns."""
-    from crane_wind_sim import interface
+    from crane_wind_sim.messages import interface
 
     return stamp_ns(interface.deserialize(data, POSE_TYPE[POSE]))

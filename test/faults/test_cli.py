@@ -14,9 +14,9 @@ from typing import Any
 import pytest
 import yaml
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import STATE_KEY, BagWriter, read_messages
-from crane_wind_sim.cli import main
-from crane_wind_sim.scenarios import SCENARIOS
+from crane_wind_sim.scenarios.builtin import SCENARIOS
 from crane_wind_sim.testing.messages import wind_speed, wind_velocity
 
 from .support import (

@@ -14,11 +14,11 @@ from typing import Any
 import pytest
 from rclpy.parameter import Parameter
 
-from crane_wind_sim import interface
 from crane_wind_sim.core import DivergenceError, IntegrationError
 from crane_wind_sim.core.divergence import kinetic_energy_bound
 from crane_wind_sim.core.inputs import ABSURD_WIND
 from crane_wind_sim.core.kernel import MIN_TIP_HEIGHT
+from crane_wind_sim.messages import interface
 from crane_wind_sim.ros import node as node_module
 from crane_wind_sim.ros.diagnostics import Level
 from crane_wind_sim.testing.messages import stamp_ns, wind_speed, wind_velocity

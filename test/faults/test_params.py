@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 from rclpy.parameter import Parameter
 
-from crane_wind_sim.cli import main
+from crane_wind_sim.app.cli import main
 
 from ..ros.support import run_to_exit, running, step
 

@@ -10,15 +10,15 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import BagWriter, read_messages
-from crane_wind_sim.cli import main
 from crane_wind_sim.control.cycle import cycle_velocities
 from crane_wind_sim.core import JOINT_NAMES
-from crane_wind_sim.fmu.slave import INPUTS, OUTPUTS
-from crane_wind_sim.interface import INPUTS as TOPICS
-from crane_wind_sim.interface import resolve
-from crane_wind_sim.scenarios import SCENARIOS, crane_cycle_commands
-from crane_wind_sim.wind_spec import held_wind, parse_wind_spec
+from crane_wind_sim.design.fmu.slave import INPUTS, OUTPUTS
+from crane_wind_sim.messages.interface import INPUTS as TOPICS
+from crane_wind_sim.messages.interface import resolve
+from crane_wind_sim.scenarios.builtin import SCENARIOS, crane_cycle_commands
+from crane_wind_sim.scenarios.wind_spec import held_wind, parse_wind_spec
 
 CRANE = str(SCENARIOS['paper-crane-cycle'].param_path())
 STEP = 0.05

@@ -21,7 +21,7 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from crane_wind_sim import interface
+from crane_wind_sim.messages import interface
 from crane_wind_sim.ros.convert import message_class
 from crane_wind_sim.ros.launch import Launched, LaunchTimeout, wait_for
 from crane_wind_sim.ros.node import CraneSimNode
@@ -45,7 +45,7 @@ def node_command() -> list[str]:
     exe = os.environ.get('CRANE_SIM_EXECUTABLE')
     if exe:
         return [exe]
-    return [sys.executable, '-m', 'crane_wind_sim.ros.node']
+    return [sys.executable, '-m', 'crane_wind_sim.ros.executable']
 
 
 def ros_args(params: Mapping[str, Any]) -> list[str]:

@@ -18,9 +18,10 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from crane_wind_sim import config, interface, offline
+from crane_wind_sim import config
 from crane_wind_sim.control import Move, cycle_velocities
 from crane_wind_sim.core import ParameterError, Simulation
+from crane_wind_sim.messages import interface
 from crane_wind_sim.resources import share_path
 from crane_wind_sim.ros.cycle_publisher import (
     CyclePublisher,
@@ -30,6 +31,7 @@ from crane_wind_sim.ros.cycle_publisher import (
     slew_move,
 )
 from crane_wind_sim.ros.launch import wait_for
+from crane_wind_sim.scenarios.builtin import offline
 from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.stamps import stamp_ns
 

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from crane_wind_sim import config, interface
+from crane_wind_sim import config
 from crane_wind_sim.core import JOINT_NAMES
+from crane_wind_sim.messages import interface
 
 from .support import BEST_EFFORT, running, step
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from crane_wind_sim import interface
+from crane_wind_sim.messages import interface
 from crane_wind_sim.stamps import stamp_ns
 
 from .support import BEST_EFFORT, Process, all_finite, probing, ros_args, run_to_exit

@@ -15,9 +15,9 @@ from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from urdf_parser_py.urdf import URDF
 
-from crane_wind_sim import interface
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.core import JOINT_NAMES
+from crane_wind_sim.messages import interface
 from crane_wind_sim.stamps import stamp_ns
 
 from ..urdf_kinematics import forward

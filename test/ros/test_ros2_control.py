@@ -16,8 +16,8 @@ from std_msgs.msg import String
 
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.bag.validate import format_report, validate
+from crane_wind_sim.messages.urdf import HARDWARE_PLUGIN, TRIGGER_THRESHOLD
 from crane_wind_sim.testing import crane_simulator
-from crane_wind_sim.urdf import HARDWARE_PLUGIN, TRIGGER_THRESHOLD
 
 from .topic_system import DEFAULT_THRESHOLD, Block, TopicSystem
 

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from crane_wind_sim import frames, interface
 from crane_wind_sim.bag import read_messages
+from crane_wind_sim.messages import frames, interface
 from crane_wind_sim.ros.tf import MISSING
 from crane_wind_sim.stamps import stamp_ns
 

@@ -7,8 +7,9 @@ import math
 import pytest
 from numpy.testing import assert_allclose
 
-from crane_wind_sim import config, interface
+from crane_wind_sim import config
 from crane_wind_sim.core import InputError, ParameterError, Simulation
+from crane_wind_sim.messages import interface
 from crane_wind_sim.ros.wind import (
     Anemometer,
     WindInputs,

@@ -24,9 +24,9 @@ from std_msgs.msg import Float64
 from crane_wind_sim.core import ParameterError
 from crane_wind_sim.ros.launch import wait_for
 from crane_wind_sim.ros.wind_publisher import WindPublisher
+from crane_wind_sim.scenarios.wind_spec import parse_wind_spec
 from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.stamps import stamp_ns
-from crane_wind_sim.wind_spec import parse_wind_spec
 
 BEST_EFFORT = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
 

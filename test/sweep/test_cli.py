@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from crane_wind_sim.cli import main
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.sweep.results import read_table
 
 from .support import small, write_spec

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from crane_wind_sim.cli import main
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.sweep import RunResult, SweepError, run_sweep
 from crane_wind_sim.sweep.results import JOURNAL, LOCK, TABLE
 

@@ -10,7 +10,7 @@ import numpy as np
 
 from ... import config
 from ...errors import BagError
-from ...interface import OUTPUTS, resolve
+from ...messages.interface import OUTPUTS, resolve
 from .comparison import against_run, against_simulation
 from .recording import Series, check_frame, open_bag, read, reference_type, run_parameters
 from .replay import resimulate

@@ -13,7 +13,7 @@ from ... import config
 from ...core import JOINT_NAMES, Applied, InputError, ParameterError
 from ...core.inputs import check_applied
 from ...errors import BagError
-from ...interface import APPLIED, OUTPUTS, applied_joints, input_key, input_topics, parameter_values, resolve
+from ...messages.interface import APPLIED, OUTPUTS, applied_joints, input_key, input_topics, parameter_values, resolve
 from ..keys import PARAMS_KEY
 from ..reader import bag_info, read_messages
 

@@ -12,8 +12,8 @@ from ...core.inputs import HeldInputs
 from ...core.simulation import Ticks
 from ...core.snapshot import records
 from ...errors import BagError
-from ...interface import command_interfaces
-from ...offline import InputMessage, Messages, Scheduled, replay, tick_count
+from ...messages.interface import command_interfaces
+from ...scenarios.offline import InputMessage, Messages, Scheduled, replay, tick_count
 from .time_base import TimeBase
 
 if TYPE_CHECKING:

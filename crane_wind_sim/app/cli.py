@@ -11,15 +11,15 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import config, process
-from .bag.keys import PARAMS_KEY  # noqa: F401 - re-exported for the tests and users of cli
-from .bag.simulate import MAX_DURATION_S, SimulateOptions
-from .bag.simulate import simulate as run_simulation
-from .bag.writer import COMPRESSIONS
-from .core.checks import NumberError, number
-from .errors import CliError, CraneSimError, one_line
-from .package import __version__
-from .scenarios import DEFAULT_SCENARIO, SCENARIOS
+from .. import config, process
+from ..bag.keys import PARAMS_KEY  # noqa: F401 - re-exported for the tests and users of cli
+from ..bag.simulate import MAX_DURATION_S, SimulateOptions
+from ..bag.simulate import simulate as run_simulation
+from ..bag.writer import COMPRESSIONS
+from ..core.checks import NumberError, number
+from ..errors import CliError, CraneSimError, one_line
+from ..package import __version__
+from ..scenarios.builtin import DEFAULT_SCENARIO, SCENARIOS
 
 PROG = 'crane-wind-sim'
 
@@ -90,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
                    description="Compile the core's numba functions once, so that the node's first start takes "
                    "a second instead of compiling for half a minute (dev/bootstrap and a colcon build do it; "
                    "run it after a pip install).")
-    from .fmu.build import add_parser as _fmu_parser
+    from ..design.fmu.build import add_parser as _fmu_parser
 
     _fmu_parser(sub)
     return parser
@@ -124,7 +124,7 @@ def _simulate_args(p: argparse.ArgumentParser) -> None:
 
 
 def _wind_args(p: argparse.ArgumentParser) -> None:
-    from .wind_spec import SPEC_HELP
+    from ..scenarios.wind_spec import SPEC_HELP
 
     p.add_argument('--wind', default=None, metavar='SPEC',
                    help='wind source (see below) on the anemometer topics, replacing the wind of the '
@@ -161,11 +161,11 @@ def simulate(options: SimulateOptions, *, quiet: bool = False) -> Path:
 
 def plot(args: argparse.Namespace) -> list[Path]:
     """Draw the PNGs of a bag, and its animation with --animate."""
-    from .plot import plot_bag
+    from ..visualisation.plot import plot_bag
 
     animation = getattr(args, 'animate', None)
     if animation is not None:  # before drawing anything: a bad suffix or no ffmpeg ends it at once
-        from .animate import AnimationError, check_output
+        from ..visualisation.animate import AnimationError, check_output
 
         try:
             check_output(animation, speed=args.speed, fps=args.fps)
@@ -174,7 +174,7 @@ def plot(args: argparse.Namespace) -> list[Path]:
     out = args.out or args.bag.parent / f'{args.bag.name}_plots'
     files = plot_bag(args.bag, out)
     if animation is not None:
-        from .animate import animate_bag
+        from ..visualisation.animate import animate_bag
 
         def note(text: str) -> None:
             print(f'{PROG}: {text}', file=sys.stderr)
@@ -186,7 +186,7 @@ def plot(args: argparse.Namespace) -> list[Path]:
 
 
 def _urdf_parser(sub: Any) -> None:
-    from .urdf import TOPICS
+    from ..messages.urdf import TOPICS
 
     p = sub.add_parser(
         'urdf', help="print the crane's URDF, as the node publishes it on robot_description",
@@ -208,7 +208,7 @@ def _urdf_parser(sub: Any) -> None:
 
 def urdf(args: argparse.Namespace) -> None:
     """Print (or write) the crane's URDF for the parameters given."""
-    from .urdf import crane_urdf
+    from ..messages.urdf import crane_urdf
 
     values = config.resolve(list(args.params), list(args.param))
     text = crane_urdf(values, {'joint_commands': args.joint_commands_topic, 'joint_states': args.joint_states_topic})
@@ -219,8 +219,8 @@ def urdf(args: argparse.Namespace) -> None:
 
 
 def _demo_parser(sub: Any) -> None:
+    from ..visualisation.view import DEFAULT_PORT
     from .demo import WIND_OFFSET_S
-    from .view import DEFAULT_PORT
 
     p = sub.add_parser(
         'demo', help="the main job: the paper's working cycle on the live node under real gusts (out/)",
@@ -262,8 +262,8 @@ def demo(args: argparse.Namespace) -> int:
 
 def _demo_live(args: argparse.Namespace) -> int:
     """Run the live demo; print the validation and where the outputs are; 0 if it validated, else 1."""
+    from ..errors import LaunchError
     from .demo import DemoOptions, run, summary
-    from .errors import LaunchError
 
     options = DemoOptions(
         out=args.out, storage=args.storage, rate=args.rate, wind_bag=args.wind_bag,
@@ -340,7 +340,7 @@ def _record_parser(sub: Any) -> None:
 def record(args: argparse.Namespace) -> None:
     """Record topics until Ctrl-C, SIGTERM or --duration; or recover a killed recording."""
     if args.recover is not None:
-        from .bag.recover import recover
+        from ..bag.recover import recover
 
         if args.topics or args.output is not None or args.all_topics:
             msg = '--recover BAG takes no topics, --all or --output'
@@ -357,8 +357,8 @@ def record(args: argparse.Namespace) -> None:
         msg = f'{out}: exists already (--overwrite replaces a bag)'
         raise CliError(msg)
     with _ros_errors():
-        from .bag.record import RecordOptions
-        from .bag.record import record as run_recorder
+        from ..bag.record import RecordOptions
+        from ..bag.record import record as run_recorder
 
         run_recorder(RecordOptions(
             out=out, topics=tuple(args.topics), all_topics=args.all_topics, storage=args.storage,
@@ -369,7 +369,7 @@ def record(args: argparse.Namespace) -> None:
 
 
 def _play_parser(sub: Any) -> None:
-    from .bag.play import DEFAULT_CLOCK_HZ, NODE_NAME
+    from ..bag.play import DEFAULT_CLOCK_HZ, NODE_NAME
 
     p = sub.add_parser(
         'play', help="publish a bag's topics with their recorded timing and QoS",
@@ -404,8 +404,8 @@ def _play_parser(sub: Any) -> None:
 def play(args: argparse.Namespace) -> None:
     """Play a bag until its end (or, with --loop, until Ctrl-C or SIGTERM)."""
     with _ros_errors():
-        from .bag.play import PlayOptions, parse_remap
-        from .bag.play import play as run_player
+        from ..bag.play import PlayOptions, parse_remap
+        from ..bag.play import play as run_player
 
         run_player(PlayOptions(
             bag=args.bag, rate=args.rate, loop=args.loop, topics=tuple(args.topics),
@@ -427,7 +427,7 @@ def _ros_errors() -> Iterator[None]:
 
 
 def _validate_parser(sub: Any) -> None:
-    from .bag.validate import DEFAULT_TOLERANCE_PCT, TimeBase
+    from ..bag.validate import DEFAULT_TOLERANCE_PCT, TimeBase
 
     p = sub.add_parser(
         'validate', help='re-simulate a bag from its inputs and compare with its recorded outputs',
@@ -485,8 +485,8 @@ def _validate_parser(sub: Any) -> None:
 
 def validate(args: argparse.Namespace) -> int:
     """Validate a bag; print the report; return 0 if it passes, 1 if not."""
-    from .bag.validate import Tolerances, compare_runs, format_report
-    from .bag.validate import validate as run_validation
+    from ..bag.validate import Tolerances, compare_runs, format_report
+    from ..bag.validate import validate as run_validation
 
     tolerances = Tolerances(args.tolerance, args.tolerance_position, args.tolerance_angle, args.tolerance_tension)
     plots = None if args.no_plots else (args.plots or args.bag.parent / f'{args.bag.name}_validation')
@@ -535,8 +535,8 @@ def _sweep_parser(sub: Any) -> None:
 
 def sweep(args: argparse.Namespace) -> int:
     """Run or resume a sweep; print its summary; return 0 if every run succeeded, 1 if not."""
-    from .sweep import load_spec, run_defs, run_sweep, summary_lines
-    from .sweep.runs import describe
+    from ..sweep import load_spec, run_defs, run_sweep, summary_lines
+    from ..sweep.runs import describe
 
     def say(text: str) -> None:
         print(f'{PROG}: sweep: {text}', file=sys.stderr, flush=True)
@@ -573,7 +573,7 @@ def sweep(args: argparse.Namespace) -> int:
 
 
 def _view_parser(sub: Any) -> None:
-    from .view import DEFAULT_PORT
+    from ..visualisation.view import DEFAULT_PORT
 
     p = sub.add_parser(
         'view', help='serve the live node to Foxglove over WebSocket (no ROS install or bridge needed)',
@@ -602,8 +602,8 @@ def view(args: argparse.Namespace) -> None:
         msg = 'give topics or --all, not both'
         raise CliError(msg)
     with _ros_errors():
-        from .view import ViewError, ViewOptions
-        from .view import view as serve
+        from ..visualisation.view import ViewError, ViewOptions
+        from ..visualisation.view import view as serve
 
         try:
             serve(ViewOptions(
@@ -661,11 +661,11 @@ def _run(args: argparse.Namespace) -> int:
     elif args.command == 'urdf':
         urdf(args)
     elif args.command == 'precompile':
-        from .precompile import main as precompile
+        from ..precompile import main as precompile
 
         return precompile()
     elif args.command == 'fmu':
-        from .fmu.build import run as build_fmu
+        from ..design.fmu.build import run as build_fmu
 
         build_fmu(args)
     return 0

@@ -21,8 +21,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
-from . import config, stamps
-from .core import ParameterError, Snapshot
+from .. import config, stamps
+from ..core import ParameterError, Snapshot
 from .interface import TYPESTORE
 
 Transform = tuple[float, float, float, float, float, float, float]

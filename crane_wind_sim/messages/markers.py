@@ -34,11 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from . import config, stamps
-from .core import Snapshot
-from .core.params import IntegratorParams
-from .core.safety import PAPER_BANDS, paper_band
-from .errors import ParameterError
+from .. import config, stamps
+from ..core import Snapshot
+from ..core.params import IntegratorParams
+from ..core.safety import PAPER_BANDS, paper_band
+from ..errors import ParameterError
 from .interface import TYPESTORE, Topic
 
 Vec3 = tuple[float, float, float]

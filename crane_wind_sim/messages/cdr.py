@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from .core import Snapshot
-from .core.jit import jit
-from .core.rotation import quat_to_matrix, to_body
-from .core.snapshot import FLOAT_OFFSET, empty_records, records
+from ..core import Snapshot
+from ..core.jit import jit
+from ..core.rotation import quat_to_matrix, to_body
+from ..core.snapshot import FLOAT_OFFSET, empty_records, records
+from ..stamps import NS_PER_S, split
 from .interface import INPUTS, OUTPUTS, TYPESTORE, ZERO, Output, Part
-from .stamps import NS_PER_S, split
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""

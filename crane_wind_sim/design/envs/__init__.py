@@ -7,7 +7,7 @@ Importing crane_wind_sim registers `crane_wind_sim/CraneWind-v0` (see register()
 
 from __future__ import annotations
 
-from ..package import ENV_ID
+from ...package import ENV_ID
 from .crane_wind import CraneWindEnv
 from .rewards import OBSERVATION_NAMES, SlewToTarget
 from .vector import CraneWindVectorEnv

@@ -14,9 +14,9 @@ from typing import Any, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from . import stamps
-from .core.checks import NumberError, number
-from .core.wind import (
+from .. import stamps
+from ..core.checks import NumberError, number
+from ..core.wind import (
     Constant,
     ExtremeOperatingGust,
     Kaimal,
@@ -28,8 +28,8 @@ from .core.wind import (
     to_world,
     turbulence_intensity,
 )
-from .errors import InputError, ParameterError
-from .interface import TYPESTORE
+from ..errors import InputError, ParameterError
+from ..messages.interface import TYPESTORE
 from .offline import InputMessage
 from .wind_data import read_toa5
 

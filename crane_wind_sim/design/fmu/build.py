@@ -12,8 +12,8 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from .. import config
-from ..errors import FmuError
+from ... import config
+from ...errors import FmuError
 
 PARAMETER_FILE = 'crane_wind_sim_parameters.yaml'
 """The baked parameter file's name in the FMU's resources."""
@@ -26,11 +26,11 @@ MODEL_NAME = 'CraneWindSim'
 # in a process the namespace is gone ("module has no attribute ...", PythonFMU issue #228), and a
 # host that finalises Python frees it twice. The model takes that reference back as it is made
 # (its methods' globals keep the namespace alive in between).
-_SCRIPT = f'''"""The crane_wind_sim FMU's model: crane_wind_sim.fmu.slave.CraneWindSimSlave."""
+_SCRIPT = f'''"""The crane_wind_sim FMU's model: crane_wind_sim.design.fmu.slave.CraneWindSimSlave."""
 
 import ctypes
 
-from crane_wind_sim.fmu.slave import CraneWindSimSlave
+from .slave import CraneWindSimSlave
 
 
 class {MODEL_NAME}(CraneWindSimSlave):

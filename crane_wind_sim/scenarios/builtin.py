@@ -1,7 +1,7 @@
 """The built-in scenarios: the paper's wind tunnel and its crane's working cycle.
 
 Each scenario is a parameter file in msg_config/, an input bag in bags/ and a duration. The input
-messages are made here, from their definitions; `python -m crane_wind_sim.scenarios` rewrites the
+messages are made here, from their definitions; `python -m crane_wind_sim.scenarios.builtin` rewrites the
 input bags (see bags/README.md).
 """
 
@@ -13,12 +13,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import stamps
-from .control.cycle import PAPER_CYCLE, Move, cycle_velocities
-from .core.params import JOINT_NAMES
-from .interface import INPUTS, TYPESTORE, resolve
+from .. import stamps
+from ..control.cycle import PAPER_CYCLE, Move, cycle_velocities
+from ..core.params import JOINT_NAMES
+from ..messages.interface import INPUTS, TYPESTORE, resolve
+from ..resources import share_path
 from .offline import InputMessage
-from .resources import share_path
 from .wind_data import read_toa5
 
 _T = TYPESTORE.types

@@ -19,8 +19,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
-from .. import config, stamps
-from ..core import JOINT_NAMES, Simulation, Snapshot
+from ... import config, stamps
+from ...core import JOINT_NAMES, Simulation, Snapshot
 from .build import PARAMETER_FILE
 
 NODE_ONLY = (

@@ -34,13 +34,14 @@ from rclpy.qos import DurabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
-from . import config, frames
-from .bag.record import NOT_WITH_ALL, default_topics, subscription_qos
-from .bag.runtime import install_stop_signals, log_line, message_class, restore_signals
-from .errors import BagError, ViewError
-from .interface import resolve
-from .markers import TOPIC as MARKERS_TOPIC
-from .typestore import jazzy_typestore
+from .. import config
+from ..bag.record import NOT_WITH_ALL, default_topics, subscription_qos
+from ..bag.runtime import install_stop_signals, log_line, message_class, restore_signals
+from ..errors import BagError, ViewError
+from ..messages import frames
+from ..messages.interface import resolve
+from ..messages.markers import TOPIC as MARKERS_TOPIC
+from ..messages.typestore import jazzy_typestore
 
 DEFAULT_PORT = 8765
 """Foxglove's default port: the app's *Open connection* proposes ws://localhost:8765."""

@@ -31,14 +31,14 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import root
 
-from .core.crane import boom_tip
-from .core.inputs import joint_index
-from .core.kernel import JOINTS, WIND, piece_args, piece_rhs
-from .core.load import LoadModel
-from .core.params import JOINT_NAMES, SimParams
-from .core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
-from .core.swing import rope_angles, rope_direction
-from .errors import InputError, ParameterError
+from ..core.crane import boom_tip
+from ..core.inputs import joint_index
+from ..core.kernel import JOINTS, WIND, piece_args, piece_rhs
+from ..core.load import LoadModel
+from ..core.params import JOINT_NAMES, SimParams
+from ..core.rotation import axis_angle_quat, quat_multiply, quat_to_matrix
+from ..core.swing import rope_angles, rope_direction
+from ..errors import InputError, ParameterError
 
 Vec3 = tuple[float, float, float]
 

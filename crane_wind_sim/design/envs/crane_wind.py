@@ -19,14 +19,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .. import config, stamps
-from ..core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
-from ..core.batch import OBSERVATION_SIZE, observe_into
-from ..core.inputs import joint_index
-from ..core.kernel import WIND, piece_args
-from ..core.load import CENTRE_OF_MASS
-from ..core.wind import Kaimal
-from ..wind_spec import WindSpec, held_wind, parse_wind_spec
+from ... import config, stamps
+from ...core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
+from ...core.batch import OBSERVATION_SIZE, observe_into
+from ...core.inputs import joint_index
+from ...core.kernel import WIND, piece_args
+from ...core.load import CENTRE_OF_MASS
+from ...core.wind import Kaimal
+from ...scenarios.wind_spec import WindSpec, held_wind, parse_wind_spec
 from .rewards import SlewToTarget
 
 Reward = Callable[[np.ndarray, np.ndarray, float], Any]

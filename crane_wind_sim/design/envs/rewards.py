@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from ..core.params import JOINT_NAMES
-from ..errors import ParameterError
+from ...core.params import JOINT_NAMES
+from ...errors import ParameterError
 
 OBSERVATION_NAMES: tuple[str, ...] = (
     'theta_x', 'theta_y', 'theta_x_rate', 'theta_y_rate',

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import stamps
-from .bag import BagError, read_messages
-from .interface import OUTPUTS, resolve
+from .. import stamps
+from ..bag import BagError, read_messages
+from ..messages.interface import OUTPUTS, resolve
 
 _NEEDED = ('pose', 'bryant_angles', 'joint_states', 'wind')
 

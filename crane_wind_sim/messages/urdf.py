@@ -31,8 +31,8 @@ from collections.abc import Mapping
 from typing import Any, NamedTuple
 from xml.sax.saxutils import escape, quoteattr
 
-from . import config
-from .core import JOINT_NAMES
+from .. import config
+from ..core import JOINT_NAMES
 from .frames import Frames
 from .markers import CRANE_COLOUR
 

@@ -17,11 +17,11 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ..core import SimParams
-from ..core.batch import Batch
-from ..core.kernel import WIND
-from ..core.load import CENTRE_OF_MASS
-from ..wind_spec import WindSpec
+from ...core import SimParams
+from ...core.batch import Batch
+from ...core.kernel import WIND
+from ...core.load import CENTRE_OF_MASS
+from ...scenarios.wind_spec import WindSpec
 from .crane_wind import CraneWindEnv, Reward, reseeded
 
 

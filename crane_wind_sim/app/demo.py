@@ -46,16 +46,16 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from . import stamps
-from .bag.record import default_topics
-from .bag.shipped import CRANE_GUSTS_BAG
-from .control import PAPER_CYCLE
-from .core import ParameterError
-from .core.checks import number
-from .interface import resolve
-from .markers import TOPIC as MARKERS_TOPIC
-from .resources import share_path
-from .ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, stop_all, wait_for
+from .. import stamps
+from ..bag.record import default_topics
+from ..bag.shipped import CRANE_GUSTS_BAG
+from ..control import PAPER_CYCLE
+from ..core import ParameterError
+from ..core.checks import number
+from ..messages.interface import resolve
+from ..messages.markers import TOPIC as MARKERS_TOPIC
+from ..resources import share_path
+from ..ros.launch import Launched, LaunchError, LaunchTimeout, isolated_domain, stop_all, wait_for
 
 NAME = 'live-crane-cycle'
 ANIMATION = 'animation.gif'
@@ -218,14 +218,14 @@ def run(options: DemoOptions = DemoOptions(), *, log: Callable[[str], None] = pr
                'ROS_AUTOMATIC_DISCOVERY_RANGE': os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE']}
         log(f'ROS domain {domain} (ROS_DOMAIN_ID={domain} to watch it in RViz or Foxglove); logs in {logs}')
         _live(options, wind, bag, logs, env, domain, log)
-    from .bag.validate import format_report, validate
-    from .plot import plot_bag
+    from ..bag.validate import format_report, validate
+    from ..visualisation.plot import plot_bag
 
     log(f'validating {bag} (re-simulating it offline from its inputs)')
     report = validate(bag, plots=validation)
     text = format_report(report)
     plots = plot_bag(bag, plots_dir)
-    from .animate import animate_bag
+    from ..visualisation.animate import animate_bag
 
     animation = animate_bag(bag, plots_dir / ANIMATION, speed=ANIMATION_SPEED).path
     return DemoResult(bag, plots, validation, logs, report.reproduced, text, domain, time.monotonic() - started,
@@ -249,7 +249,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
 
     probe = _Probe(domain)
     try:
-        start('crane_sim', ['-m', 'crane_wind_sim.ros.node', '--ros-args', '--params-file', str(params),
+        start('crane_sim', ['-m', 'crane_wind_sim.ros.executable', '--ros-args', '--params-file', str(params),
                             '-p', 'publish_clock:=true', '-p', f'real_time_factor:={float(rate)!r}'])
         start('record', ['-m', 'crane_wind_sim', 'record', '-o', str(bag), '-s', options.storage,
                          '--clock-wait', '60', '--flush-interval', '0.5', *default_topics(), markers])
@@ -315,7 +315,7 @@ def _live(options: DemoOptions, wind: Path, bag: Path, logs: Path, env: dict[str
 
 
 def _has_parameters(bag: Path) -> bool:
-    from .bag.keys import PARAMS_KEY
+    from ..bag.keys import PARAMS_KEY
 
     try:
         return PARAMS_KEY in (bag / 'metadata.yaml').read_text()

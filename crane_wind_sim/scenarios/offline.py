@@ -12,13 +12,13 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple, Protocol
 
-from .core import InputError, Simulation, Snapshot
-from .core.inputs import HeldInputs
-from .core.simulation import Ticks
-from .interface import INPUTS, apply_input
+from ..core import InputError, Simulation, Snapshot
+from ..core.inputs import HeldInputs
+from ..core.simulation import Ticks
+from ..messages.interface import INPUTS, apply_input
 
 if TYPE_CHECKING:
-    from .core import SimParams
+    from ..core import SimParams
 
 BLOCK_TICKS = 4096
 """Ticks per kernel call of replay()."""

@@ -26,13 +26,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import config, markers, stamps
-from .bag import BagError, read_custom_data, read_messages
-from .bag.keys import PARAMS_KEY
-from .core import ParameterError, Snapshot
-from .core.rotation import quat_to_matrix
-from .errors import AnimationError
-from .interface import OUTPUTS, TYPESTORE, resolve
+from .. import config, stamps
+from ..bag import BagError, read_custom_data, read_messages
+from ..bag.keys import PARAMS_KEY
+from ..core import ParameterError, Snapshot
+from ..core.rotation import quat_to_matrix
+from ..errors import AnimationError
+from ..messages import markers
+from ..messages.interface import OUTPUTS, TYPESTORE, resolve
 
 FORMATS = ('.gif', '.mp4')
 DEFAULT_FPS = 10.0

@@ -12,9 +12,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import stamps
-from .core import JOINT_NAMES, Applied, InputError, Simulation
-from .core.schema import ROS_TYPES
+from .. import stamps
+from ..core import JOINT_NAMES, Applied, InputError, Simulation
+from ..core.schema import ROS_TYPES
 from .typestore import jazzy_typestore
 
 TYPESTORE = jazzy_typestore()

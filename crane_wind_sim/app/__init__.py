@@ -1,0 +1,1 @@
+"""The application: the crane-wind-sim command (one module per subcommand) and the demo."""

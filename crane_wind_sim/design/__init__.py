@@ -1,0 +1,1 @@
+"""Controller design around the core: the linear model, the Gymnasium environments and the FMU."""
