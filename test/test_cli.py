@@ -14,8 +14,9 @@ import yaml
 from scipy.optimize import brentq
 
 from crane_wind_sim import config
-from crane_wind_sim.app.cli import PARAMS_KEY, main
+from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import BagWriter, read_custom_data, read_messages
+from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.core import Simulation
 from crane_wind_sim.messages.interface import OUTPUTS, TYPESTORE, resolve
 from crane_wind_sim.scenarios.builtin import SCENARIOS
