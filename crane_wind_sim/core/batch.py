@@ -4,7 +4,7 @@ A batch holds, per simulation, the load's state, the joints and the integrator's
 takes per call and simulation the velocity commands of some joints (held) and per tick the wind
 at the anemometer. It is Simulation.advance() for inputs given at every tick (so none goes stale): the
 same compiled tick (kernel.tick), so simulation i of a batch and a Simulation fed
-the same inputs agree to the last bit. Joints not commanded hold, as a Simulation's do before
+the same inputs agree exactly (docs/exactness.md). Joints not commanded hold, as a Simulation's do before
 their first command.
 """
 
@@ -214,7 +214,7 @@ class Batch:
                 if self._status[i] == DIVERGED:
                     check_state(self.y[i], self.params.load.mass, self._model.inertia, float(self._energy[4]),
                                 t_s + dt_ns * 1e-9)
-                    msg = f'energy blow-up at t = {t_s + dt_ns * 1e-9:.9g} s'  # at the bound to the last bit
+                    msg = f'energy blow-up at t = {t_s + dt_ns * 1e-9:.9g} s'  # exactly at the bound
                     raise DivergenceError(msg)
                 check(int(self._status[i]), t_s + t_at, h_at, err, integ.max_steps_per_tick)
             except Exception as exc:  # noqa: BLE001 - any fault of one sim: its state is put back, then raised
