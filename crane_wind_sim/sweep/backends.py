@@ -23,6 +23,7 @@ import signal
 import threading
 import time
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any, Protocol
 
 from ..errors import SweepError
@@ -105,6 +106,30 @@ class SerialBackend:
         """Nothing to stop."""
 
 
+def _fork_safe() -> bool:
+    """Tell whether this process may fork its workers: no other Python thread and no DDS thread.
+
+    A fork copies only the calling thread; a lock held by another one stays held in the child,
+    whose heap may then be in the middle of a change. The native threads of a DDS participant
+    (Fast DDS names them dds.*; they outlive rclpy's shutdown, and threading does not count them)
+    are such threads: a process that ran a ROS node (a test run beside ROS tests) starts its
+    workers afresh instead. BLAS's worker threads are made for forking.
+    """
+    if threading.active_count() != 1:
+        return False
+    tasks = Path('/proc/self/task')
+    if not tasks.is_dir():
+        return True
+    for task in tasks.iterdir():
+        try:
+            name = (task / 'comm').read_text().strip()
+        except OSError:  # the thread ended meanwhile
+            continue
+        if name.startswith('dds.'):
+            return False
+    return True
+
+
 def _worker_init(warm: bool, parent: int | None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent handles Ctrl-C and stops the pool
     die_with_parent(signal.SIGKILL, parent=parent)  # a worker holds nothing to close
@@ -119,7 +144,7 @@ class ProcessBackend:
         """Start a pool of workers processes for the runs of spec."""
         self._spec = spec
         self.workers = workers
-        fork = 'fork' in multiprocessing.get_all_start_methods() and threading.active_count() == 1
+        fork = 'fork' in multiprocessing.get_all_start_methods() and _fork_safe()
         if fork:
             warm_up()
         method = 'fork' if fork else ('forkserver' if 'forkserver' in multiprocessing.get_all_start_methods()

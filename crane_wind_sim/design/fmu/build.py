@@ -29,7 +29,7 @@ _SCRIPT = f'''"""The crane_wind_sim FMU's model: crane_wind_sim.design.fmu.slave
 
 import ctypes
 
-from .slave import CraneWindSimSlave
+from crane_wind_sim.design.fmu.slave import CraneWindSimSlave
 
 
 class {MODEL_NAME}(CraneWindSimSlave):
