@@ -267,10 +267,11 @@ _bryant = jit(matrix_to_bryant)
 @jit
 def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     """Fill what follows from a record's state, joints and applied wind; return whether all of it is finite."""
-    q = rec[R_Q:R_Q + 4]
-    qd = rec[R_QD:R_QD + 4]
-    acc = rec[R_QDD:R_QDD + 4]
-    y = rec[R_STATE:R_STATE + STATE_SIZE]
+    # Copies: contiguous arrays, the types tick() gives boom_tip and derivatives (one compiled version each).
+    q = rec[R_Q:R_Q + 4].copy()
+    qd = rec[R_QD:R_QD + 4].copy()
+    acc = rec[R_QDD:R_QDD + 4].copy()
+    y = rec[R_STATE:R_STATE + STATE_SIZE].copy()
     tip, tip_v, tip_a = boom_tip(q, qd, acc, setup[U_PIVOT_RADIUS], setup[U_PIVOT_HEIGHT])
     ends = np.empty(ENDS_SIZE)
     for i in range(3):
@@ -342,9 +343,10 @@ def run(
         out[O_NOT_FINITE] is the first tick whose filled record holds a non-finite number, or -1.
     """
     n = winds.shape[0]
-    y = start[R_STATE:R_STATE + STATE_SIZE]  # read only: tick() makes new arrays
-    q = start[R_Q:R_Q + 4]
-    qd = start[R_QD:R_QD + 4]
+    # Copies: contiguous arrays, the types every other caller of tick() passes (one compiled version).
+    y = start[R_STATE:R_STATE + STATE_SIZE].copy()
+    q = start[R_Q:R_Q + 4].copy()
+    qd = start[R_QD:R_QD + 4].copy()
     h = start[R_STEP]
     dt = setup[U_DT]
     rtol = setup[U_RTOL]
