@@ -111,7 +111,7 @@ def batched_trajectory(values: dict[str, Any], inputs: Sequence[InputMessage], d
     evals = 0
     start, cpu = time.perf_counter(), time.process_time()
     for batch in batches(sim, inputs, duration_ns=duration_ns, command_interface=values['command_interface']):
-        rows.append(batch.states[:, 0:3])
+        rows.append(batch.records()['position'])
         evals += batch.evaluations
     return Run(time.perf_counter() - start, np.vstack(rows), evals, [], time.process_time() - cpu)
 

@@ -78,14 +78,14 @@ def throughput(runs: int, workers: int) -> Throughput:
     return Throughput(runs / wall, steady, cpu / runs)
 
 
-def cost(duration: float, sample_rate_hz: float = 20.0, repeats: int = 3, *, batch: bool = True) -> tuple[float, float]:
+def cost(duration: float, sample_rate_hz: float = 20.0, repeats: int = 3) -> tuple[float, float]:
     """Return the best (wall s, CPU s) of repeats runs of the given simulated duration, in this process."""
     spec = parse_spec(_doc(1, duration, sample_rate_hz))
     run = run_def(spec, 0)
     wall = cpu = float('inf')
     for _ in range(repeats):
         start, start_cpu = time.perf_counter(), time.process_time()
-        simulate_run(spec, run, batch=batch)
+        simulate_run(spec, run)
         wall = min(wall, time.perf_counter() - start)
         cpu = min(cpu, time.process_time() - start_cpu)
     return wall, cpu
@@ -114,8 +114,8 @@ def main() -> int:
         cpu = float(np.median([t.cpu_per_run for t in got]))
         print(f'{workers:>8} {wall:>12.2f} {steady:>14.2f} {cpu:>10.3f} {60.0 * wall:>12.0f}')
 
-    fast, slow = cost(60.0)[1], cost(60.0, batch=False)[1]
-    print(f'\none 60-s run in this process: {fast:.3f} CPU s in compiled blocks, {slow:.3f} CPU s tick by tick '
+    fast = cost(60.0)[1]
+    print(f'\none 60-s run in this process: {fast:.3f} CPU s in blocks of the kernel '
           f'(anchor: {ANCHOR_RUN_CPU} CPU s before issue 15, <= {TARGET_RUN_CPU:g} wanted)')
 
     print('\none run in this process, by simulated duration (the cycle, then the crane at rest in turbulence)')

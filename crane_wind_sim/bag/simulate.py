@@ -31,7 +31,7 @@ from ..core import Simulation, Snapshot
 from ..core.checks import number
 from ..errors import SimulateError
 from ..messages import markers
-from ..messages.cdr import InputEncoder, OutputEncoder, output_messages
+from ..messages.cdr import InputEncoder, OutputEncoder
 from ..messages.interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
 from ..messages.typestore import jazzy_typestore
 from ..package import __version__
@@ -247,8 +247,9 @@ def _tick_phase(extra: tuple[int, int, str, int, bytes]) -> tuple[int, int]:
 def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any], writer: BagWriter,
               duration_ns: int, period: int | None, marks: _Markers | None, progress: _Progress,
               warn: Callable[[str], None] | None) -> None:
-    """The tick-by-tick loop: rosbags messages of each tick's snapshot, written one by one."""
-    frame_id, load_frame = values['frame_id'], values['load_frame_id']
+    """The tick-by-tick loop: each tick's snapshot encoded message by message (OutputEncoder.encode)."""
+    frame_id = values['frame_id']
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=values['load_frame_id'])
     out_topics = {key: resolve(t.name) for key, t in OUTPUTS.items()}
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
     last: int | None = None
@@ -263,8 +264,8 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
         nonlocal last
         if period is None or markers.due(snap.time_ns, last, period):
             last = snap.time_ns
-            for key, msg in output_messages(snap, frame_id=frame_id, load_frame_id=load_frame).items():
-                writer.write(out_topics[key], snap.time_ns, msg)
+            for key, topic in out_topics.items():
+                writer.write_raw(topic, snap.time_ns, encoder.encode(snap, key))
         if marks is not None and marks.due(snap.time_ns):
             writer.write(marks.topic, snap.time_ns, markers.marker_array(snap, marks.params))
         progress(snap.time_ns)

@@ -315,8 +315,12 @@ class Simulation:
             IntegrationError: The integrator failed, or a DivergenceError; the simulation then
                 stands at the start of the failing tick, with the ticks before it done.
         """
-        if applied is not None or (n == 1 and before_tick is None and held is None):
-            modes, values, winds = self._applied_arrays(self.applied() if applied is None else applied, n)
+        if applied is not None:
+            modes, values, winds = self._applied_arrays(applied, n)
+        elif n == 1 and before_tick is None and held is None:
+            now = self._inputs.held(self._time_ns)
+            modes = np.array([now.modes], dtype=np.int64)
+            values, winds = np.array([now.values]), np.array([now.wind])
         else:
             modes, values, winds = self.plan(n, before_tick) if held is None else held
             n = winds.shape[0]

@@ -16,6 +16,7 @@ terminating NUL), the bytes and the NUL; sequences as a uint32 count and their e
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 from collections.abc import Callable, Iterable, Sequence
@@ -251,10 +252,13 @@ class OutputEncoder:
         self._layouts = {key: layout(o, frame_id=frame_id, load_frame_id=load_frame_id) for key, o in OUTPUTS.items()}
         self._packers = {key: lo.packer() for key, lo in self._layouts.items()}
         self._encoders = {key: lo.encoder() for key, lo in self._layouts.items()}
+        self._last: tuple[Snapshot | None, list[float]] = (None, [])
 
     def encode(self, snap: Snapshot, key: str) -> bytes:
         """Return the CDR bytes of output key (an interface.OUTPUTS key) for a snapshot."""
-        row = record_of(snap).tolist()
+        if snap is not self._last[0]:  # the outputs of one snapshot share its record
+            self._last = (snap, record_of(snap).tolist())
+        row = self._last[1]
         runs = tuple(tuple(0.0 if c == NO_COLUMN else row[c] for c in cols) for cols in ROW_COLUMNS[key])
         return self._encoders[key](snap.time_ns, runs)
 
@@ -286,7 +290,13 @@ class OutputEncoder:
 
 def output_messages(snap: Snapshot, *, frame_id: str = 'world', load_frame_id: str = 'load') -> dict[str, Any]:
     """Return the output messages of a snapshot, keyed as OUTPUTS, stamped with its sim time (rosbags objects)."""
-    return OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id).messages(snap)
+    return _encoder(frame_id, load_frame_id).messages(snap)
+
+
+@functools.lru_cache(maxsize=16)
+def _encoder(frame_id: str, load_frame_id: str) -> OutputEncoder:
+    """Return the OutputEncoder of these frame ids, made once."""
+    return OutputEncoder(frame_id=frame_id, load_frame_id=load_frame_id)
 
 
 _SLEW = FLOAT_OFFSET['joint_positions'][0]
