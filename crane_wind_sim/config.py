@@ -321,11 +321,17 @@ def _as_written(name: str, value: Any) -> Any:
     return list(value) if spec is not None and spec.kind.endswith('_array') else value
 
 
+def _unwritten(name: str, value: Any) -> bool:
+    spec = SPECS.get(name)
+    return spec is not None and not spec.written_at_default and _as_written(name, value) == spec.default
+
+
 def dump_param_file(values: Mapping[str, Any]) -> str:
     """Return values as a ROS 2 parameter file for this node (flat dotted names, sorted).
 
     A parameter of the schema is written as its type says (an array as a list, also from a tuple);
-    others (qos_overrides.*, use_sim_time) as given.
+    others (qos_overrides.*, use_sim_time) as given. A parameter of a feature that is off
+    (ParamSpec.written_at_default false) is left out while it has its default.
     """
-    params = {k: _as_written(k, values[k]) for k in sorted(values)}
+    params = {k: _as_written(k, values[k]) for k in sorted(values) if not _unwritten(k, values[k])}
     return yaml.safe_dump({f'/**/{NODE_NAME}': {'ros__parameters': params}}, sort_keys=False)

@@ -139,7 +139,9 @@ class Scheduled:
         if tick in self._params:
             sim.set_params(self._params[tick])
         end = min([tick + n, *(k for k in self._params if k > tick)])
-        return HeldInputs(*(a[tick:end] for a in self._held))
+        h = self._held
+        return HeldInputs(h.modes[tick:end], h.values[tick:end], h.winds[tick:end],
+                          None if h.bases is None else h.bases[tick:end])
 
     def finish(self) -> None:
         """Nothing stops a schedule."""

@@ -7,6 +7,7 @@ from .inputs import Applied, HeldInputs, InputStatus
 from .params import (
     JOINT_NAMES,
     AeroParams,
+    BaseParams,
     CraneParams,
     InitialParams,
     InputParams,
@@ -24,6 +25,7 @@ __all__ = [
     'TICK',
     'AeroParams',
     'Applied',
+    'BaseParams',
     'CraneParams',
     'DivergenceError',
     'HeldInputs',

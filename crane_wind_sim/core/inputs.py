@@ -4,7 +4,8 @@ The joints' commands and the wind are held from their arrival until the next one
 command older than inputs.command_timeout falls to zero (the dead man); a wind older than
 inputs.wind_timeout is stale and, under wind_stale_policy 'zero', calm. Ages are in integer ns of
 sim time; an input exactly timeout old is not yet stale. Inputs.held() is the one place these rules
-are applied; input_status(), applied() and the planning of a block of ticks read it.
+are applied; input_status(), applied() and the planning of a block of ticks read it. The base
+acceleration of a moving base (base.py) is held from its arrival until the next one, with no timeout.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ Vec3 = tuple[float, float, float]
 
 ABSURD_WIND = 150.0
 """Wind speeds above this (m/s; the strongest gust ever measured is 113 m/s) are refused."""
+ABSURD_BASE_ACCELERATION = 100.0
+"""Base accelerations above this (m/s^2, about 10 g; a vessel in a storm sees under 1 g) are refused."""
 
 STALE_MARGIN_NS = 1_000
 """How long before its timeout an input is looked at again when planning (far above the rounding of the age)."""
@@ -39,6 +42,8 @@ class HeldInputs(NamedTuple):
     """(n, 4): commanded velocity or target per joint, clamped to the limits."""
     winds: np.ndarray
     """(n, 3): the wind in force at the anemometer, world frame, m/s (after the stale policy)."""
+    bases: np.ndarray | None = None
+    """(n, 3): the base acceleration in force, world frame, m/s^2; None: none (a base standing still)."""
 
 
 class InputStatus(NamedTuple):
@@ -65,6 +70,17 @@ class Applied(NamedTuple):
     velocity: tuple[float, ...]
     position: tuple[float, ...]
     wind: Vec3
+    base: Vec3 = (0.0, 0.0, 0.0)
+    """The base acceleration in force, world frame, m/s^2 (a moving base, base.py)."""
+
+    def __repr__(self) -> str:
+        """Return the repr, without the base while it is (0, 0, 0) (as before there was a base)."""
+        text = f'Applied(velocity={self.velocity!r}, position={self.position!r}, wind={self.wind!r}'
+        return text + (f', base={self.base!r})' if any(self.base) else ')')
+
+    def same_base(self, other: Applied | None) -> bool:
+        """Tell whether other holds the same base acceleration."""
+        return other is not None and _same(self.base, other.base)
 
     def same_commands(self, other: Applied | None) -> bool:
         """Tell whether other holds the same joint commands (NaN equal to NaN)."""
@@ -76,7 +92,7 @@ class Applied(NamedTuple):
 
     def same_as(self, other: Applied | None) -> bool:
         """Tell whether other holds the same numbers (NaN equal to NaN)."""
-        return self.same_commands(other) and self.same_wind(other)
+        return self.same_commands(other) and self.same_wind(other) and self.same_base(other)
 
     def arrays(self) -> tuple[list[int], list[float]]:
         """Return the kernel's modes and values of these inputs (a velocity of 0 plans as HOLD does)."""
@@ -129,7 +145,22 @@ def check_applied(applied: Applied) -> Applied:
             msg = f'applied {name}: velocity {v!r} and position {x!r}; exactly one must be finite'
             raise InputError(msg)
     check_wind(applied.wind, what='applied wind', speed_of='applied wind')
+    check_base_acceleration(applied.base, what='applied base acceleration')
     return applied
+
+
+def check_base_acceleration(acceleration: Vec3, *, what: str) -> Vec3:
+    """Return acceleration if it is finite and not absurd.
+
+    Raises:
+        InputError: A component is not finite, or the magnitude is above ABSURD_BASE_ACCELERATION.
+    """
+    check_finite(what, acceleration)
+    size = math.hypot(*acceleration)
+    if size > ABSURD_BASE_ACCELERATION:
+        msg = f'{what} {size:.6g} m/s^2 is absurd (limit {ABSURD_BASE_ACCELERATION:g} m/s^2)'
+        raise InputError(msg)
+    return acceleration
 
 
 def check_finite(what: str, values: tuple[float, ...]) -> None:
@@ -188,6 +219,8 @@ class Held(NamedTuple):
     command_stale: list[bool]
     recheck: int | None
     """A time (ns) before which no held input goes stale; None: not before a new input."""
+    base: Vec3 = (0.0, 0.0, 0.0)
+    """The base acceleration, m/s^2."""
 
 
 class Inputs:
@@ -199,6 +232,7 @@ class Inputs:
         self._commands = [_Command() for _ in JOINT_NAMES]
         self._wind: Vec3 = (0.0, 0.0, 0.0)
         self._wind_time_ns: int | None = None
+        self._base: Vec3 = (0.0, 0.0, 0.0)
         self.count = 0
         """Inputs set so far (what tells a plan or a cache that something changed)."""
 
@@ -207,6 +241,12 @@ class Inputs:
         vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
         self._wind = check_wind(vel, what='wind velocity', speed_of='wind')
         self._wind_time_ns = now_ns
+        self.count += 1
+
+    def set_base_acceleration(self, acceleration: Vec3) -> None:
+        """Hold a base acceleration, world frame, m/s^2 (see Simulation.set_base_acceleration)."""
+        acc = (float(acceleration[0]), float(acceleration[1]), float(acceleration[2]))
+        self._base = check_base_acceleration(acc, what='base acceleration')
         self.count += 1
 
     def command(self, j: int, mode: int, value: float, now_ns: int) -> float:
@@ -255,7 +295,7 @@ class Inputs:
                 recheck = at if recheck is None else min(recheck, at)
         if wind_stale and inputs.wind_stale_policy == 'zero':
             wind = (0.0, 0.0, 0.0)
-        return Held(modes, values, wind, wind_stale, stale, recheck)
+        return Held(modes, values, wind, wind_stale, stale, recheck, self._base)
 
     def status(self, now_ns: int) -> InputStatus:
         """Return the ages and states of the held inputs at now_ns."""
@@ -270,5 +310,5 @@ class Inputs:
         velocity = tuple(math.nan if m == POSITION else v if m == VELOCITY else 0.0
                          for m, v in zip(held.modes, held.values))
         position = tuple(v if m == POSITION else math.nan for m, v in zip(held.modes, held.values))
-        return Applied(velocity, position, held.wind)
+        return Applied(velocity, position, held.wind, held.base)
 

@@ -10,7 +10,8 @@ same function, so the same numbers (docs/exactness.md).
 A piece's argument array (layout A_*) carries the load model's constants, the crane's pivot,
 the joints at the piece's start, their accelerations, the wind in force and whether the
 anemometer rides on the boom tip. Nothing outside this module indexes it by offset: piece_args()
-makes one, WIND and JOINTS name its slices.
+makes one, WIND and JOINTS name its slices. Its base block (base.py, at A_BASE) carries the
+moving base; with the base still (its B_ON 0) the kernel does the arithmetic of a fixed base alone.
 """
 
 from __future__ import annotations
@@ -30,6 +31,8 @@ from .actuator import (
     tick_breaks,
 )
 from .aero import profile_factor
+from .base import B_A, B_ON, B_P, B_T, BASE_SIZE, moved, sea_state
+from .base import advance as advance_base
 from .crane import boom_tip
 from .jit import jit
 from .load import C_EXPONENT, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, derivatives, project
@@ -48,7 +51,9 @@ A_QD = A_Q + 4
 A_QDD = A_QD + 4
 A_WIND = A_QDD + 4
 A_TIP = A_WIND + 3
-N_ARGS = A_TIP + 1
+A_BASE = A_TIP + 1
+"""The base block (base.py's layout B_*): the moving base over the piece."""
+N_ARGS = A_BASE + BASE_SIZE
 WIND = slice(A_WIND, A_WIND + 3)
 """The wind in force, in a piece's argument array (args[..., WIND])."""
 JOINTS = (slice(A_Q, A_Q + 4), slice(A_QD, A_QD + 4), slice(A_QDD, A_QDD + 4))
@@ -72,10 +77,15 @@ R_AREA = FLOAT_OFFSET['effective_area'][0]
 R_CONSTRAINT = FLOAT_OFFSET['constraint_error'][0]
 R_SLACK = FLOAT_OFFSET['slack'][0]
 R_BODY_VELOCITY = FLOAT_OFFSET['body_velocity'][0]
+R_BASE = FLOAT_OFFSET['base_position'][0]
+"""The base's driven position, velocity and acceleration (9 floats, as a base block's B_P..B_A), then its time."""
+R_BASE_TIME = FLOAT_OFFSET['base_time'][0]
 
 # setup: the tick length, error control and step budget, the divergence guard, the geometry.
 U_DT, U_RTOL, U_ATOL, U_MAX_STEPS, U_MASS, U_JX, U_JY, U_JZ, U_BOUND = range(9)
-U_PIVOT_RADIUS, U_PIVOT_HEIGHT, U_TIP, U_RIGID, SETUP_SIZE = 9, 10, 11, 12, 13
+U_PIVOT_RADIUS, U_PIVOT_HEIGHT, U_TIP, U_RIGID, U_BASE = 9, 10, 11, 12, 13
+SETUP_SIZE = U_BASE + BASE_SIZE
+"""U_BASE: the parameters' base block (sea state and tilt; B_ON if they move the base)."""
 # out: what run() did: ticks done, the last tick's statistics, evaluations in all, where it failed.
 O_DONE, O_PIECES, O_ACCEPTED, O_REJECTED, O_EVALS, O_TOTAL, O_T, O_H, O_ERR, O_NOT_FINITE, OUT_SIZE = range(11)
 
@@ -128,6 +138,8 @@ def piece_rhs(t: float, y: np.ndarray, args: np.ndarray) -> np.ndarray:
          args[A_Q + 2] + args[A_QD + 2] * t + 0.5 * a2 * t * t, args[A_Q + 3] + args[A_QD + 3] * t + 0.5 * a3 * t * t)
     qd = (args[A_QD] + a0 * t, args[A_QD + 1] + a1 * t, args[A_QD + 2] + a2 * t, args[A_QD + 3] + a3 * t)
     tip, tip_v, tip_a = boom_tip(q, qd, (a0, a1, a2, a3), args[A_CRANE], args[A_CRANE + 1])
+    if args[A_BASE + B_ON] != 0.0:  # a moving base carries the tip (base.py)
+        tip, tip_v, tip_a = moved(args, A_BASE, t, tip, tip_v, tip_a)
     ends = (tip[0], tip[1], tip[2], tip_v[0], tip_v[1], tip_v[2], tip_a[0], tip_a[1], tip_a[2], q[3], qd[3], a3)
     k = tip_reading_scale(tip[2], args) if args[A_TIP] != 0.0 else 1.0
     wind = (k * args[A_WIND], k * args[A_WIND + 1], k * args[A_WIND + 2])
@@ -149,6 +161,7 @@ def piece_args(params: SimParams, consts: np.ndarray) -> np.ndarray:
     args[A_CRANE] = params.crane.pivot_radius
     args[A_CRANE + 1] = params.crane.pivot_height
     args[A_TIP] = float(tip_anemometer(params))
+    args[A_BASE:A_BASE + BASE_SIZE] = sea_state(params)
     return args
 
 
@@ -167,6 +180,7 @@ def setup(params: SimParams, model: LoadModel, energy_bound: float) -> np.ndarra
     s[U_PIVOT_HEIGHT] = params.crane.pivot_height
     s[U_TIP] = float(tip_anemometer(params))
     s[U_RIGID] = float(model.rigid)
+    s[U_BASE:U_BASE + BASE_SIZE] = sea_state(params)
     return s
 
 
@@ -232,10 +246,14 @@ def tick(
         for j in range(n_joints):
             x[j] += v[j] * tau + 0.5 * a[j] * tau * tau
             v[j] += a[j] * tau
+        if args[A_BASE + B_ON] != 0.0:
+            advance_base(args, A_BASE, tau)
     for j in range(n_joints):
         if a[j] != 0.0 and abs(v[j]) < 1e-12 * limits[j, 2]:
             v[j] = 0.0  # round-off at the end of a braking segment
-    tip, tip_v, _ = boom_tip(x, v, a, args[A_CRANE], args[A_CRANE + 1])
+    tip, tip_v, tip_a = boom_tip(x, v, a, args[A_CRANE], args[A_CRANE + 1])
+    if args[A_BASE + B_ON] != 0.0:
+        tip, tip_v, tip_a = moved(args, A_BASE, 0.0, tip, tip_v, tip_a)
     ends = np.zeros(ENDS_SIZE)
     for i in range(3):
         ends[i] = tip[i]
@@ -260,6 +278,37 @@ def state_ok(y: np.ndarray, mass: float, jx: float, jy: float, jz: float, bound:
     return not energy > bound
 
 
+@jit
+def driven(a: np.ndarray, at: int) -> bool:
+    """Tell whether the 9 floats from at (a base's driven position, velocity, acceleration) are not all zero."""
+    for i in range(at, at + 9):  # noqa: SIM110 - a loop numba compiles
+        if a[i] != 0.0:
+            return True
+    return False
+
+
+@jit
+def base_start(args: np.ndarray, prev: np.ndarray, base: np.ndarray, setup: np.ndarray) -> None:
+    """Set the base block of args for a tick after the record prev, with base (a_b, end time) in force."""
+    b = A_BASE
+    for i in range(6):
+        args[b + B_P + i] = prev[R_BASE + i]
+    for i in range(3):
+        args[b + B_A + i] = base[i]
+    args[b + B_T] = prev[R_BASE_TIME]
+    args[b + B_ON] = 1.0 if setup[U_BASE + B_ON] != 0.0 or driven(args, b + B_P) else 0.0
+
+
+@jit
+def base_record(rec: np.ndarray, args: np.ndarray, base: np.ndarray) -> None:
+    """Write a tick's base into its record: where args' block left it, with base (a_b, end time)."""
+    for i in range(6):
+        rec[R_BASE + i] = args[A_BASE + B_P + i]
+    for i in range(3):
+        rec[R_BASE + 6 + i] = base[i]
+    rec[R_BASE_TIME] = base[3]
+
+
 _bryant = jit(matrix_to_bryant)
 """rotation.matrix_to_bryant, compiled for fill (the same function, so the same operations)."""
 
@@ -272,6 +321,11 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     acc = rec[R_QDD:R_QDD + 4]
     y = rec[R_STATE:R_STATE + STATE_SIZE]
     tip, tip_v, tip_a = boom_tip(q, qd, acc, setup[U_PIVOT_RADIUS], setup[U_PIVOT_HEIGHT])
+    if setup[U_BASE + B_ON] != 0.0 or driven(rec, R_BASE):
+        b = setup[U_BASE:U_BASE + BASE_SIZE].copy()
+        b[B_P:B_P + 9] = rec[R_BASE:R_BASE + 9]
+        b[B_T] = rec[R_BASE_TIME]
+        tip, tip_v, tip_a = moved(b, 0, 0.0, tip, tip_v, tip_a)
     ends = np.empty(ENDS_SIZE)
     for i in range(3):
         ends[i] = tip[i]
@@ -322,7 +376,7 @@ def fill_rows(rows: np.ndarray, which: np.ndarray, consts: np.ndarray, setup: np
 def run(
     start: np.ndarray, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray,
     limits: np.ndarray, args: np.ndarray, consts: np.ndarray, setup: np.ndarray, out: np.ndarray,
-    records: np.ndarray, failed: np.ndarray,
+    records: np.ndarray, failed: np.ndarray, bases: np.ndarray,
 ) -> int:
     """Advance winds.shape[0] ticks from the record start, tick k with modes[k], values[k], winds[k] in force.
 
@@ -336,6 +390,8 @@ def run(
         limits, args: As tick()'s (args' wind is set per tick); consts: the load model's.
         setup: Layout U_*; out: layout O_* (written).
         records: (n, TICK_FLOATS), written; failed: (13,) the failing tick's state.
+        bases: (n, 4): the base acceleration a_b in force over tick k (world frame, m/s^2) and
+            the sim time at its end, s (base.py).
 
     Returns:
         0 (every tick done), a stepper status (out's O_T, O_H, O_ERR say where) or DIVERGED.
@@ -352,9 +408,11 @@ def run(
     max_steps = int(setup[U_MAX_STEPS])
     total = 0
     out[O_NOT_FINITE] = -1.0
+    prev = start
     for k in range(n):
         for i in range(3):
             args[A_WIND + i] = winds[k, i]
+        base_start(args, prev, bases[k], setup)
         y_new, x, v, a, h_new, pieces, accepted, rejected, evals, status, t_at, h_at, err = tick(
             y, q, qd, modes[k], values[k], limits, args, dt, h, rtol, atol, max_steps)
         total += evals
@@ -376,6 +434,7 @@ def run(
         rec[R_QDD:R_QDD + 4] = a
         rec[R_STEP] = h_new
         rec[R_APPLIED_WIND:R_APPLIED_WIND + 3] = winds[k]
+        base_record(rec, args, bases[k])
         if fills[k] and not fill(rec, consts, setup) and out[O_NOT_FINITE] < 0.0:
             out[O_NOT_FINITE] = k
         out[O_PIECES] = pieces
@@ -383,8 +442,9 @@ def run(
         out[O_REJECTED] = rejected
         out[O_EVALS] = evals
         y, q, qd, h = y_new, x, v, h_new
+        prev = rec
     out[O_DONE] = n
     return 0
 
 
-assert TICK_FLOATS > R_BODY_VELOCITY + 2
+assert TICK_FLOATS > R_BASE_TIME

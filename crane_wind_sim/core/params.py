@@ -17,7 +17,7 @@ from .schema import CORE_DEFAULTS as _D
 from .schema import JOINT_NAMES, AnemometerMount, RopeModel, StalePolicy, WindProfile, check_fields
 
 __all__ = [
-    'JOINT_NAMES', 'AeroParams', 'CraneParams', 'InitialParams', 'InputParams', 'IntegratorParams',
+    'JOINT_NAMES', 'AeroParams', 'BaseParams', 'CraneParams', 'InitialParams', 'InputParams', 'IntegratorParams',
     'JointLimits', 'LoadParams', 'RopeParams', 'SimParams',
 ]
 
@@ -266,6 +266,54 @@ class InputParams:
 
 
 @dataclass(frozen=True)
+class BaseParams:
+    """The crane base's own motion from the parameters: a sea state and a tilt (core/base.py).
+
+    Attributes:
+        heave_amplitude, heave_period, heave_phase: Heave A sin(2 pi t / T + phase), m, s, rad.
+        roll_amplitude, roll_period, roll_phase: Roll about the base's x axis, rad, s, rad.
+        pitch_amplitude, pitch_period, pitch_phase: Pitch about its y axis, rad, s, rad.
+        tilt: Static (roll, pitch), rad.
+
+    A harmonic with amplitude 0 or period 0 is off.
+    """
+
+    heave_amplitude: float = _D['base.heave_amplitude']
+    heave_period: float = _D['base.heave_period']
+    heave_phase: float = _D['base.heave_phase']
+    roll_amplitude: float = _D['base.roll_amplitude']
+    roll_period: float = _D['base.roll_period']
+    roll_phase: float = _D['base.roll_phase']
+    pitch_amplitude: float = _D['base.pitch_amplitude']
+    pitch_period: float = _D['base.pitch_period']
+    pitch_phase: float = _D['base.pitch_phase']
+    tilt: tuple[float, float] = _D['base.tilt']
+
+    def __post_init__(self) -> None:
+        check_fields(self, 'base')
+
+    @property
+    def heave(self) -> Vec3:
+        """Return (amplitude, period, phase) of the heave."""
+        return (self.heave_amplitude, self.heave_period, self.heave_phase)
+
+    @property
+    def roll(self) -> Vec3:
+        """Return (amplitude, period, phase) of the roll."""
+        return (self.roll_amplitude, self.roll_period, self.roll_phase)
+
+    @property
+    def pitch(self) -> Vec3:
+        """Return (amplitude, period, phase) of the pitch."""
+        return (self.pitch_amplitude, self.pitch_period, self.pitch_phase)
+
+    @property
+    def moves(self) -> bool:
+        """Tell whether the parameters move the base (a harmonic on, or a tilt)."""
+        return any(a != 0.0 and t > 0.0 for a, t, _ in (self.heave, self.roll, self.pitch)) or any(self.tilt)
+
+
+@dataclass(frozen=True)
 class SimParams:
     """Everything the simulation needs."""
 
@@ -276,6 +324,7 @@ class SimParams:
     initial: InitialParams = field(default_factory=InitialParams)
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
     inputs: InputParams = field(default_factory=InputParams)
+    base: BaseParams = field(default_factory=BaseParams)
     gravity: float = _D['gravity']
 
     def __post_init__(self) -> None:

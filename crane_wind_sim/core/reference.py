@@ -13,8 +13,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from .actuator import POSITION, VELOCITY, Segment, advance, plan_to_position, plan_velocity, split_tick
+from .base import B_ON, moved
+from .base import advance as advance_base
 from .crane import boom_tip
 from .kernel import (
+    A_BASE,
     DIVERGED,
     JOINTS,
     O_ACCEPTED,
@@ -26,6 +29,8 @@ from .kernel import (
     O_TOTAL,
     U_BOUND,
     WIND,
+    base_record,
+    base_start,
     fill,
     piece_rhs,
     state_ok,
@@ -74,6 +79,8 @@ def tick(
         accepted += stats.accepted
         rejected += stats.rejected
         evaluations += stats.evaluations
+        if args[A_BASE + B_ON] != 0.0:
+            advance_base(args, A_BASE, piece.duration)
     last = pieces[-1]
     q_end, qd_end = [], []
     for j in range(4):
@@ -85,6 +92,8 @@ def tick(
     acc = tuple(last.acceleration)
     crane = params.crane
     tip, vel, tip_acc = boom_tip(tuple(q_end), tuple(qd_end), acc, crane.pivot_radius, crane.pivot_height)
+    if args[A_BASE + B_ON] != 0.0:
+        tip, vel, tip_acc = moved(args, A_BASE, 0.0, tip, vel, tip_acc)
     y = model.project(y, RopeEnds(tip, vel, tip_acc, q_end[3], qd_end[3], acc[3]))
     return y, q_end, qd_end, acc, h, len(pieces), accepted, rejected, evaluations
 
@@ -102,7 +111,7 @@ _STEP = FLOAT_OFFSET['step'][0]
 
 def run(integrate: Integrator, params: SimParams, model: LoadModel, start: np.ndarray, modes: np.ndarray,
         values: np.ndarray, winds: np.ndarray, fills: np.ndarray, args: np.ndarray, setup: np.ndarray,
-        out: np.ndarray, records: np.ndarray, failed: np.ndarray) -> int:
+        out: np.ndarray, records: np.ndarray, failed: np.ndarray, bases: np.ndarray) -> int:
     """kernel.run with the reference integrator, tick by tick in Python (the same arguments and results)."""
     out[O_DONE] = out[O_TOTAL] = 0
     out[O_NOT_FINITE] = -1
@@ -111,6 +120,7 @@ def run(integrate: Integrator, params: SimParams, model: LoadModel, start: np.nd
     mass, (jx, jy, jz), bound = params.load.mass, model.inertia, setup[U_BOUND]
     for k in range(winds.shape[0]):
         args[WIND] = winds[k]
+        base_start(args, prev, bases[k], setup)
         y, q, qd, acc, h_next, pieces, accepted, rejected, evals = tick(
             integrate, params, model, prev[_STATE], prev[_Q].tolist(), prev[_QD].tolist(), h, modes[k].tolist(),
             values[k].tolist(), args)
@@ -120,6 +130,7 @@ def run(integrate: Integrator, params: SimParams, model: LoadModel, start: np.nd
             return DIVERGED
         rec = records[k]
         rec[_STATE], rec[_Q], rec[_QD], rec[_QDD], rec[_STEP], rec[_WIND] = y, q, qd, acc, h_next, winds[k]
+        base_record(rec, args, bases[k])
         if fills[k] and not fill(rec, model.consts, setup) and out[O_NOT_FINITE] < 0:
             out[O_NOT_FINITE] = k
         out[O_PIECES], out[O_ACCEPTED], out[O_REJECTED], out[O_EVALS] = pieces, accepted, rejected, evals

@@ -92,6 +92,9 @@ class ParamSpec:
     """Where the core takes it: an attribute path of SimParams ('aero.air_density'); None: not the core's."""
     convert: Callable[[Mapping[str, Any]], Any] | None = None
     """The core's value from all parameter values, where it is not the parameter's own value."""
+    written_at_default: bool = True
+    """False: a parameter file of the values (config.dump_param_file) leaves it out while it has its
+    default (a feature that is off: what a run without it records stays as it was)."""
 
     def core_value(self, values: Mapping[str, Any]) -> Any:
         """Return what the core takes of values (flat parameter values): arrays as tuples, [] as None if optional."""
@@ -190,6 +193,30 @@ def _joint_specs() -> list[ParamSpec]:
         ]
     return specs
 
+
+
+def _base_specs() -> tuple[ParamSpec, ...]:
+    """The moving base's sea state and tilt (core/base.py): all 0, a base that stands still."""
+    specs: list[ParamSpec] = []
+    for motion, unit, high, what in (('heave', 'm', 100.0, 'heave (upward)'), ('roll', 'rad', 0.5, 'roll about x'),
+                                     ('pitch', 'rad', 0.5, 'pitch about y')):
+        specs += [
+            ParamSpec(name=f'base.{motion}.amplitude', kind='double', default=0.0, unit=unit, read_only=True,
+                      description=f"Sea state: amplitude of the base's harmonic {what}, {unit} (0 = none).",
+                      low=0.0, high=high, target=f'base.{motion}_amplitude', written_at_default=False),
+            ParamSpec(name=f'base.{motion}.period', kind='double', default=0.0, unit='s', read_only=True,
+                      description=f"Sea state: period of the base's {motion}, s (0 = none).",
+                      low=0.0, high=1.0e4, target=f'base.{motion}_period', written_at_default=False),
+            ParamSpec(name=f'base.{motion}.phase', kind='double', default=0.0, unit='rad', read_only=True,
+                      description=f"Sea state: phase of the base's {motion} at t = 0, rad (A sin(2 pi t / T + phase)).",
+                      low=-1.0e3, high=1.0e3, target=f'base.{motion}_phase', written_at_default=False),
+        ]
+    specs.append(ParamSpec(
+        name='base.tilt', kind='double_array', default=[0.0, 0.0], unit='rad', read_only=True,
+        description='Static [roll, pitch] of the crane base, rad (a truck on a slope; REP 103 roll about x, '
+                    'then pitch about y).', low=-0.5, high=0.5, length=2, target='base.tilt',
+        written_at_default=False))
+    return tuple(specs)
 
 PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(name='rate_hz', kind='double', default=100.0, unit='Hz', read_only=True,
@@ -322,6 +349,7 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(name='initial.angular_velocity', kind='double_array', default=[0.0, 0.0, 0.0], unit='rad/s',
               read_only=True, description='Initial angular velocity of the load, body frame, rad/s.',
               length=3, target='initial.angular_velocity'),
+    *_base_specs(),
     ParamSpec(name='frame_id', kind='string', default='world', read_only=True,
               description='Frame of all world-frame outputs.'),
     ParamSpec(name='load_frame_id', kind='string', default='load', read_only=True,

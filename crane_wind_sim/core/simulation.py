@@ -16,6 +16,7 @@ import numpy as np
 from ..errors import InputError, IntegrationError
 from .actuator import POSITION, VELOCITY
 from .aero import profile_factor
+from .base import B_ON, moved, sea_state
 from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
@@ -159,6 +160,10 @@ class Simulation:
         tx, ty = p.initial.rope_angles
         # The rope turned from straight down by tx about world x, then by ty about world y.
         rope = (-math.sin(ty) * math.cos(tx), math.sin(tx), -math.cos(ty) * math.cos(tx))
+        base = sea_state(p)
+        if base[B_ON] != 0.0:  # the crane on its moving base: the rope hangs as given from the moved tip
+            tip, vel, acc = moved(base, 0, 0.0, tip, vel, acc)
+            ends = RopeEnds(tip, vel, acc, q[3], 0.0, 0.0)
         hook = tuple(ends.tip[i] + ends.length * rope[i] for i in range(3))
         quat = bryant_to_quat(*p.initial.bryant_angles)
         r = quat_to_matrix(quat)
@@ -168,11 +173,14 @@ class Simulation:
         y[0:3] = [hook[i] - rh[i] for i in range(3)]
         y[6:10] = quat
         y[10:13] = p.initial.angular_velocity
+        if base[B_ON] != 0.0:  # at rest relative to the base: its velocity at the centre of mass
+            y[3:6] = _base_velocity_at(base, y[0:3].tolist())
         self._rec = empty_records(1)[0]
         rec = records(self._rec)
         rec['state'] = self._model.project(y, ends)
         rec['joint_positions'] = q
         rec['joint_velocities'] = rec['joint_accelerations'] = rec['step'] = rec['applied_wind'] = 0.0
+        rec['base_position'] = rec['base_velocity'] = rec['base_acceleration'] = rec['base_time'] = 0.0
 
     # Inputs ------------------------------------------------------------------------------
 
@@ -197,6 +205,17 @@ class Simulation:
             raise InputError(msg)
         direction = self._params.inputs.wind_direction
         self.set_wind((speed * math.cos(direction), speed * math.sin(direction), 0.0))
+
+    def set_base_acceleration(self, acceleration: Vec3) -> None:
+        """Hold the crane base's acceleration, world frame, m/s^2, from the next tick on (base.py).
+
+        The base's driven translation follows it exactly (constant over each tick); (0, 0, 0) holds
+        the base's velocity. Held until the next one, with no timeout.
+
+        Raises:
+            InputError: A component is not finite or the magnitude is absurd.
+        """
+        self._inputs.set_base_acceleration(acceleration)
 
     def command_velocity(self, joint: int | str, velocity: float) -> float:
         """Command a joint's velocity; return the command after clamping to the speed limit.
@@ -264,10 +283,11 @@ class Simulation:
         modes = np.empty((n, len(JOINT_NAMES)), dtype=np.int64)
         values = np.empty((n, len(JOINT_NAMES)))
         winds = np.empty((n, 3))
+        bases = np.empty((n, 3))
         seen = -1
         recheck: int | None = None
         first = 0
-        row: tuple[np.ndarray, np.ndarray, Vec3] | None = None
+        row: tuple[np.ndarray, np.ndarray, Vec3, Vec3] | None = None
         try:
             for k in range(n):
                 t = start + k * dt_ns
@@ -277,17 +297,17 @@ class Simulation:
                     break
                 if row is None or seen != self._inputs.count or (recheck is not None and t >= recheck):
                     if row is not None:
-                        modes[first:k], values[first:k], winds[first:k] = row
+                        modes[first:k], values[first:k], winds[first:k], bases[first:k] = row
                     held = self._inputs.held(t)
                     recheck = held.recheck
-                    row = (np.array(held.modes), np.array(held.values), held.wind)
+                    row = (np.array(held.modes), np.array(held.values), held.wind, held.base)
                     seen = self._inputs.count
                     first = k
             if row is not None:
-                modes[first:n], values[first:n], winds[first:n] = row
+                modes[first:n], values[first:n], winds[first:n], bases[first:n] = row
         finally:
             self._time_ns = start
-        return HeldInputs(modes[:n], values[:n], winds[:n])
+        return HeldInputs(modes[:n], values[:n], winds[:n], bases[:n])
 
     # Stepping ----------------------------------------------------------------------------
 
@@ -315,10 +335,13 @@ class Simulation:
             IntegrationError: The integrator failed, or a DivergenceError; the simulation then
                 stands at the start of the failing tick, with the ticks before it done.
         """
+        bases: np.ndarray | None
         if applied is not None or (n == 1 and before_tick is None and held is None):
-            modes, values, winds = self._applied_arrays(self.applied() if applied is None else applied, n)
+            applied = self.applied() if applied is None else applied
+            modes, values, winds = self._applied_arrays(applied, n)
+            bases = None if not any(applied.base) else np.repeat(np.array([applied.base]), n, axis=0)
         else:
-            modes, values, winds = self.plan(n, before_tick) if held is None else held
+            modes, values, winds, bases = self.plan(n, before_tick) if held is None else held
             n = winds.shape[0]
             modes = np.ascontiguousarray(modes, dtype=np.int64)
             values = np.ascontiguousarray(values, dtype=np.float64)
@@ -329,7 +352,7 @@ class Simulation:
         else:
             full = bool(snapshots)
             fills = _FILL_ONE if n == 1 and full else np.full(n, full)
-        return self._run(modes, values, winds, fills, full)
+        return self._run(modes, values, winds, fills, full, bases)
 
     def fill(self, ticks: Ticks, which: np.ndarray | None = None) -> np.ndarray:
         """Fill what follows from the state of the given ticks' records (all by default); return those rows.
@@ -364,8 +387,19 @@ class Simulation:
             return one[1], one[2], one[3]
         return np.repeat(one[1], n, axis=0), np.repeat(one[2], n, axis=0), np.repeat(one[3], n, axis=0)
 
-    def _run(self, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray, full: bool) -> Ticks:
+    def _bases(self, bases: np.ndarray | None, n: int) -> np.ndarray:
+        """Return the kernel's (n, 4) base rows: the base acceleration of each tick and its end time, s."""
+        rows = np.zeros((n, 4))
+        if bases is not None:
+            rows[:, :3] = bases
+        dt_ns = self._params.integrator.dt_ns
+        rows[:, 3] = (self._time_ns + dt_ns * np.arange(1, n + 1, dtype=np.int64)) * 1e-9
+        return rows
+
+    def _run(self, modes: np.ndarray, values: np.ndarray, winds: np.ndarray, fills: np.ndarray, full: bool,
+             bases: np.ndarray | None = None) -> Ticks:
         n = winds.shape[0]
+        base_rows = self._bases(bases, n)
         rows = np.empty((n, TICK_FLOATS)) if full else empty_records(n)  # a full fill writes every field
         out = self._out
         out[O_DONE] = 0.0
@@ -373,10 +407,10 @@ class Simulation:
         try:
             if self._integrate is integrate:
                 status = run(self._rec, modes, values, winds, fills, self._limits, self._args, self._model.consts,
-                             self._setup, out, rows, self._failed)
+                             self._setup, out, rows, self._failed, base_rows)
             else:
                 status = reference_run(self._integrate, self._params, self._model, self._rec, modes, values, winds,
-                                       fills, self._args, self._setup, out, rows, self._failed)
+                                       fills, self._args, self._setup, out, rows, self._failed, base_rows)
         except ZeroDivisionError:  # compiled code raises it where NumPy would give inf or nan
             where = 'tick at' if n == 1 else 'ticks from'
             msg = f'the integrator divided by zero in the {where} t = {start * 1e-9:.6g} s'
@@ -400,3 +434,15 @@ class Simulation:
             msg = f'tick status {status} at t = {time_s:.9g} s'  # what check and check_state raise for
             raise IntegrationError(msg)
         return Ticks(start, dt_ns, rows, o.total, o.first_not_finite)
+
+
+def _base_velocity_at(base: np.ndarray, point: list[float]) -> Vec3:
+    """Return the velocity of the moving base (a base block at t) at a world point (base.py)."""
+    # The point in the base frame: R^T (x - P), with R and P of moved() at the block's time.
+    origin = moved(base, 0, 0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0]
+    ex = moved(base, 0, 0.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0]
+    ey = moved(base, 0, 0.0, (0.0, 1.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0]
+    ez = moved(base, 0, 0.0, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[0]
+    rel = [point[i] - origin[i] for i in range(3)]
+    local = tuple(sum((e[i] - origin[i]) * rel[i] for i in range(3)) for e in (ex, ey, ez))
+    return moved(base, 0, 0.0, local, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))[1]  # type: ignore[arg-type]

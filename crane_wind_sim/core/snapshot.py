@@ -38,6 +38,10 @@ _STORED: tuple[tuple[str, int], ...] = (
     ('constraint_error', 1),
     ('slack', 1),
     ('body_velocity', 3),
+    ('base_position', 3),
+    ('base_velocity', 3),
+    ('base_acceleration', 3),
+    ('base_time', 1),
 )
 """The record's fields in memory order, with their number of floats."""
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from crane_wind_sim.core import (
     AeroParams,
+    BaseParams,
     CraneParams,
     InitialParams,
     InputParams,
@@ -37,6 +38,7 @@ def params(
     model: str = 'rigid',
     damping: float = 1.0e5,
     command_timeout: float = 0.0,
+    base: BaseParams | None = None,
     **crane: float,
 ) -> SimParams:
     """Return parameters of a small test rig: a horizontal jib whose tip holds still unless moved."""
@@ -49,6 +51,7 @@ def params(
         integrator=IntegratorParams(rate_hz=rate_hz, rtol=rtol, atol=atol),
         inputs=InputParams(command_timeout=command_timeout, wind_timeout=0.0),
         gravity=G,
+        base=BaseParams() if base is None else base,
     )
 
 
