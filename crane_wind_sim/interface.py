@@ -32,6 +32,8 @@ class Topic(NamedTuple):
     10) or 'applied' (reliable, transient local, depth APPLIED_DEPTH)."""
     meaning: str = ''
     """What it carries, for the interface table (docs/interface.md)."""
+    optional: bool = False
+    """A feature that is off unless used (the moving base): a bag holds its topic only when it carries messages."""
 
 
 INPUTS: dict[str, Topic] = {
@@ -45,6 +47,10 @@ INPUTS: dict[str, Topic] = {
                             'ros2_control writes them (`joints.<name>.command_interface`)'),
     'commands': Topic('~/commands', 'std_msgs/msg/Float64MultiArray', 'command',
                       'four entries in joint order, velocity or position per `command_interface`'),
+    'base_acceleration': Topic('base/acceleration', 'geometry_msgs/msg/AccelStamped', 'command',
+                               "the crane base's acceleration, m/s^2, in `frame_id` (an empty frame_id is taken "
+                               'as it), held until the next; the angular part must be 0 (roll and pitch come from '
+                               'the `base.*` sea state)', optional=True),
 }
 
 class Part(NamedTuple):
@@ -133,6 +139,9 @@ APPLIED: dict[str, Topic] = {
                   'the wind fed to the physics: after fusion and the stale policy, before the height profile'),
     'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied',
                         'every parameter at the first tick, then each runtime change at the tick that takes it'),
+    'base': Topic('~/applied/base_acceleration', 'geometry_msgs/msg/AccelStamped', 'applied',
+                  'the base acceleration fed to the physics, at each tick at which it changes (none while the '
+                  'base has not moved: (0, 0, 0))', optional=True),
 }
 """What the node applied, sent at each tick at which it changes, stamped with that tick's start.
 
@@ -140,7 +149,9 @@ APPLIED: dict[str, Topic] = {
 while none acts) or the position target, the other NaN (core.Applied). ``wind``: the wind the
 physics takes, after the fusion of anemometers and the stale policy, before the height profile.
 ``parameters``: at the first tick every parameter (``new_parameters``), then at each tick that
-takes a runtime change the changed ones (``changed_parameters``). Transient local, so that a
+takes a runtime change the changed ones (``changed_parameters``). ``base``: the base acceleration
+(core.Applied.base), sent only where it changes from (0, 0, 0) before it: a run on a base that
+stands still sends none. Transient local, so that a
 recorder that joins late still receives the history from the first tick."""
 
 APPLIED_DEPTH = 1000
@@ -196,6 +207,30 @@ def applied_messages(applied: Applied, time_ns: int, *, frame_id: str = 'world')
     )
     wind = _T['geometry_msgs/msg/Vector3Stamped'](header=_header(time_ns, frame_id), vector=_vector3(applied.wind))
     return joints, wind
+
+
+def applied_base_message(applied: Applied, time_ns: int, *, frame_id: str = 'world') -> Any:
+    """Return the APPLIED base message (geometry_msgs/AccelStamped) of what a tick starting at time_ns takes."""
+    accel = _T['geometry_msgs/msg/Accel'](linear=_vector3(applied.base), angular=_vector3((0.0, 0.0, 0.0)))
+    return _T['geometry_msgs/msg/AccelStamped'](header=_header(time_ns, frame_id), accel=accel)
+
+
+def base_acceleration(msg: Any, *, frame_id: str = 'world') -> tuple[float, float, float]:
+    """Return the linear acceleration of an AccelStamped of the base, world frame, m/s^2.
+
+    Raises:
+        InputError: It is in another frame than frame_id ('' is taken as it) or has an angular part.
+    """
+    frame = msg.header.frame_id
+    if frame not in ('', frame_id):
+        text = f'base acceleration in frame {frame!r}; expected {frame_id!r}'
+        raise InputError(text)
+    a, w = msg.accel.linear, msg.accel.angular
+    if w.x != 0.0 or w.y != 0.0 or w.z != 0.0:
+        text = (f'base acceleration has an angular part {[w.x, w.y, w.z]!r}; it must be 0 '
+                '(roll and pitch come from the base.* sea state and tilt)')
+        raise InputError(text)
+    return (float(a.x), float(a.y), float(a.z))
 
 
 def applied_joints(msg: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -342,6 +377,9 @@ def apply_input(
         return []
     if key == 'joint_commands':
         return _apply_joint_state(sim, msg, joint_interfaces)
+    if key == 'base_acceleration':
+        sim.set_base_acceleration(base_acceleration(msg, frame_id=frame_id))
+        return []
     if key == 'commands':
         data = _finite_list(msg.data)
         if len(data) != len(JOINT_NAMES):

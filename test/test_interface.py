@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -194,6 +195,25 @@ def test_forward_commands() -> None:
 
 def test_topic_tables() -> None:
     """The interface names the issue's topics with Jazzy message types."""
-    assert {t.name for t in INPUTS.values()} == {'wind/speed', 'wind/velocity', 'joint_commands', '~/commands'}
+    assert {t.name for t in INPUTS.values()} == {'wind/speed', 'wind/velocity', 'joint_commands', '~/commands',
+                                                 'base/acceleration'}
     for t in (*INPUTS.values(), *OUTPUTS.values()):
         assert t.msgtype in TYPESTORE.types
+
+
+def test_base_acceleration_input() -> None:
+    """base/acceleration holds the linear part in the world frame; another frame or an angular part is refused."""
+    v3 = T['geometry_msgs/msg/Vector3']
+
+    def accel(frame: str, wz: float) -> Any:
+        header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=frame)
+        return T['geometry_msgs/msg/AccelStamped'](
+            header=header, accel=T['geometry_msgs/msg/Accel'](linear=v3(x=0.5, y=0.0, z=-0.1), angular=v3(x=0.0, y=0.0, z=wz)))
+
+    sim = Simulation(SimParams())
+    apply_input(sim, 'base_acceleration', accel('', 0.0))
+    assert sim.applied().base == (0.5, 0.0, -0.1)
+    with pytest.raises(InputError, match=r"base acceleration in frame 'map'"):
+        apply_input(sim, 'base_acceleration', accel('map', 0.0))
+    with pytest.raises(InputError, match='angular part'):
+        apply_input(sim, 'base_acceleration', accel('world', 0.1))

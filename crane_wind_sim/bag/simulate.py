@@ -195,7 +195,9 @@ def simulate(
     out.parent.mkdir(parents=True, exist_ok=True)
     with BagWriter(out, storage=o.storage, custom_data=custom, overwrite=o.overwrite,
                    compression=o.compression) as writer:
-        for t in INPUTS.values():
+        for key, t in INPUTS.items():
+            if t.optional and not any(m.key == key for m in inputs):
+                continue  # a feature that is off: its topic stays out of the bag
             writer.add_topic(resolve(t.name), t.msgtype,
                              qos=None if t.qos != 'sensor' else qos_profile(reliability='best_effort', depth=5))
         for output in OUTPUTS.values():

@@ -96,6 +96,8 @@ LOG_PERIOD_S = 1.0
 STOP_POLL_S = 0.5
 """Longest wait of the main thread between looks at ROS and the executor, s (a signal wakes it)."""
 
+_STILL = Applied((), (), (0.0, 0.0, 0.0))
+"""What ~/applied/base_acceleration takes as announced before its first message: a base at rest."""
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 JOY_TOPIC = 'joy'
 """An operator's joystick (sensor_msgs/Joy, as joy_node publishes it), mapped by joy.* parameters."""
@@ -636,6 +638,9 @@ class CraneSimNode(Node):
             self._applied_publishers['joint_commands'].publish(interface.serialize(joints))
         if not applied.same_wind(previous):
             self._applied_publishers['wind'].publish(interface.serialize(wind_msg))
+        if not applied.same_base(previous if previous is not None else _STILL):  # none while the base stands still
+            base = interface.applied_base_message(applied, t, frame_id=self._frame_id)
+            self._applied_publishers['base'].publish(interface.serialize(base))
         self._announced = applied
 
     def _halt(self, cause: str) -> bool:

@@ -207,6 +207,7 @@ TOPIC = {  # the node's input topics by interface.INPUTS key, in the root namesp
     'wind_velocity': '/wind/velocity',
     'joint_commands': '/joint_commands',
     'commands': '/crane_wind_sim/commands',
+    'base_acceleration': '/base/acceleration',
 }
 
 

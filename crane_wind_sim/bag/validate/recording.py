@@ -13,7 +13,16 @@ from ... import config
 from ...core import JOINT_NAMES, Applied, InputError, ParameterError
 from ...core.inputs import check_applied
 from ...errors import BagError
-from ...interface import APPLIED, OUTPUTS, applied_joints, input_key, input_topics, parameter_values, resolve
+from ...interface import (
+    APPLIED,
+    OUTPUTS,
+    applied_joints,
+    base_acceleration,
+    input_key,
+    input_topics,
+    parameter_values,
+    resolve,
+)
 from ..keys import PARAMS_KEY
 from ..reader import bag_info, read_messages
 
@@ -172,6 +181,9 @@ def _applied_item(bag: Path, m: Any, kind: str) -> tuple[int, Any]:
         if kind == 'joint_commands':
             value: Any = applied_joints(m.msg)
             check_applied(Applied(value[0], value[1], (0.0, 0.0, 0.0)))
+        elif kind == 'base':
+            value = base_acceleration(m.msg, frame_id=m.msg.header.frame_id)
+            check_applied(Applied((0.0,) * 4, (math.nan,) * 4, (0.0, 0.0, 0.0), value))
         else:
             v = m.msg.vector
             value = (float(v.x), float(v.y), float(v.z))
@@ -263,6 +275,8 @@ def applied_gap(applied: dict[str, list[tuple[int, Any]]]) -> str:
         return 'no ~/applied/* topics in the bag'
     for kind, items in applied.items():
         name = APPLIED[kind].name
+        if APPLIED[kind].optional:  # sent where it changes from its default: none, or from any tick
+            continue
         if not items:
             return f'no {name} in the bag'
         first = items[0]

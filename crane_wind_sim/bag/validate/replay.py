@@ -73,7 +73,7 @@ def _schedule(bag: Path, values: dict[str, Any], applied: dict[str, list[tuple[i
     """Place the applied stream on the ticks, as the node took it: what each tick takes, the parameters' changes.
 
     At each tick, first the parameter changes that take effect at its start (the core's
-    parameters are replaced where they differ), then the applied commands and wind.
+    parameters are replaced where they differ), then the applied commands, wind and base acceleration.
     """
     values = dict(values)
     params = config.to_sim_params(values)
@@ -103,12 +103,16 @@ def _schedule(bag: Path, values: dict[str, Any], applied: dict[str, list[tuple[i
         while (item := pending['wind']) is not None and item[0] <= t:
             current = current._replace(wind=item[1])
             pending['wind'] = next(streams['wind'], None)
+        while (item := pending.get('base')) is not None and item[0] <= t:
+            current = current._replace(base=item[1])
+            pending['base'] = next(streams['base'], None)
         out.append(current)
     commands = [a.arrays() for a in out]
     modes = np.array([c[0] for c in commands], dtype=np.int64).reshape(ticks, -1)
     held = np.array([c[1] for c in commands], dtype=np.float64).reshape(ticks, -1)
     winds = np.array([a.wind for a in out], dtype=np.float64).reshape(ticks, 3)
-    return HeldInputs(modes, held, winds), changes
+    bases = np.array([a.base for a in out], dtype=np.float64).reshape(ticks, 3) if applied.get('base') else None
+    return HeldInputs(modes, held, winds, bases), changes
 
 
 def _checked_changes(changes: dict[str, Any]) -> dict[str, Any]:
