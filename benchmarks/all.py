@@ -28,7 +28,7 @@ def main() -> int:
     args = parser.parse_args()
     runs = [['core_bench.py'], ['simulate_bench.py'], ['mujoco_bench.py'],
             ['node_bench.py', *(['--quick'] if args.quick else [])], ['sweep_bench.py'], ['animate_bench.py'],
-            ['tf_bench.py'], ['record_bench.py'], ['first_start_bench.py']]
+            ['tf_bench.py'], ['record_bench.py'], ['first_start_bench.py'], ['base_bench.py']]
     failed = 0
     for run in runs:
         print(f'\n=== {" ".join(run)} ===', flush=True)

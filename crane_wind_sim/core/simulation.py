@@ -137,6 +137,7 @@ class Simulation:
         self._args = piece_args(params, self._model.consts)
         self._out = np.zeros(OUT_SIZE)
         self._failed = np.empty(STATE_SIZE)
+        self._base_row = np.zeros((1, 4))
         self._one: tuple[Applied, np.ndarray, np.ndarray, np.ndarray] | None = None
         """The arrays of one tick's applied inputs, kept while the same Applied comes again."""
         self._applied_cache: tuple[int, int, int | None, Applied] | None = None
@@ -389,10 +390,18 @@ class Simulation:
 
     def _bases(self, bases: np.ndarray | None, n: int) -> np.ndarray:
         """Return the kernel's (n, 4) base rows: the base acceleration of each tick and its end time, s."""
+        dt_ns = self._params.integrator.dt_ns
+        if n == 1:  # the live tick: one row kept, no arrays made
+            row = self._base_row
+            if bases is None:
+                row[0, 0] = row[0, 1] = row[0, 2] = 0.0
+            else:
+                row[0, :3] = bases[0]
+            row[0, 3] = (self._time_ns + dt_ns) * 1e-9
+            return row
         rows = np.zeros((n, 4))
         if bases is not None:
             rows[:, :3] = bases
-        dt_ns = self._params.integrator.dt_ns
         rows[:, 3] = (self._time_ns + dt_ns * np.arange(1, n + 1, dtype=np.int64)) * 1e-9
         return rows
 
