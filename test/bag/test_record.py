@@ -64,7 +64,7 @@ def test_default_topics_are_the_node_interface() -> None:
     assert {'/crane1/crane_wind_sim/applied/joint_commands', '/crane1/crane_wind_sim/applied/wind',
             '/crane1/crane_wind_sim/applied/parameters'} <= set(topics)
     assert topics[-2:] == ['/clock', '/diagnostics']
-    assert len(topics) == len(set(topics)) == 18
+    assert len(topics) == len(set(topics)) == 20  # with the moving base's input and its applied stream
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
