@@ -324,8 +324,9 @@ def _as_written(name: str, value: Any) -> Any:
 def dump_param_file(values: Mapping[str, Any]) -> str:
     """Return values as a ROS 2 parameter file for this node (flat dotted names, sorted).
 
-    A parameter of the schema is written as its type says (an array as a list, also from a tuple);
-    others (qos_overrides.*, use_sim_time) as given.
+    A parameter of the schema is written as its type says (an array as a list, also from a tuple),
+    but not a quiet one at its default (ParamSpec.quiet); others (qos_overrides.*, use_sim_time) as given.
     """
-    params = {k: _as_written(k, values[k]) for k in sorted(values)}
+    params = {k: _as_written(k, values[k]) for k in sorted(values)
+              if k not in SPECS or not SPECS[k].unrecorded(values[k])}
     return yaml.safe_dump({f'/**/{NODE_NAME}': {'ros__parameters': params}}, sort_keys=False)

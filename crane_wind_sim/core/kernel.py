@@ -36,6 +36,9 @@ from .load import C_EXPONENT, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, 
 from .params import SimParams
 from .rotation import matrix_to_bryant, quat_to_matrix, to_body
 from .snapshot import FLOAT_OFFSET, TICK_FLOATS
+from .stability import SIZE as STABILITY_SIZE
+from .stability import consts as stability_consts
+from .stability import fill as fill_stability
 from .stepper import make_integrator
 
 MIN_TIP_HEIGHT = 0.1
@@ -72,10 +75,14 @@ R_AREA = FLOAT_OFFSET['effective_area'][0]
 R_CONSTRAINT = FLOAT_OFFSET['constraint_error'][0]
 R_SLACK = FLOAT_OFFSET['slack'][0]
 R_BODY_VELOCITY = FLOAT_OFFSET['body_velocity'][0]
+R_STABILITY = FLOAT_OFFSET['outrigger_reactions'][0]
+"""The outrigger reactions, then the tipping margin (stability.fill's five numbers)."""
 
 # setup: the tick length, error control and step budget, the divergence guard, the geometry.
 U_DT, U_RTOL, U_ATOL, U_MAX_STEPS, U_MASS, U_JX, U_JY, U_JZ, U_BOUND = range(9)
-U_PIVOT_RADIUS, U_PIVOT_HEIGHT, U_TIP, U_RIGID, SETUP_SIZE = 9, 10, 11, 12, 13
+U_PIVOT_RADIUS, U_PIVOT_HEIGHT, U_TIP, U_RIGID, U_STABILITY = 9, 10, 11, 12, 13
+SETUP_SIZE = U_STABILITY + STABILITY_SIZE
+"""The last block, from U_STABILITY: stability.py's constants."""
 # out: what run() did: ticks done, the last tick's statistics, evaluations in all, where it failed.
 O_DONE, O_PIECES, O_ACCEPTED, O_REJECTED, O_EVALS, O_TOTAL, O_T, O_H, O_ERR, O_NOT_FINITE, OUT_SIZE = range(11)
 
@@ -167,6 +174,7 @@ def setup(params: SimParams, model: LoadModel, energy_bound: float) -> np.ndarra
     s[U_PIVOT_HEIGHT] = params.crane.pivot_height
     s[U_TIP] = float(tip_anemometer(params))
     s[U_RIGID] = float(model.rigid)
+    s[U_STABILITY:] = stability_consts(params)
     return s
 
 
@@ -305,7 +313,10 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     rec[R_BODY_VELOCITY] = b0
     rec[R_BODY_VELOCITY + 1] = b1
     rec[R_BODY_VELOCITY + 2] = b2
-    for i in range(rec.size):  # noqa: SIM110 - a loop numba compiles
+    fill_stability(setup[U_STABILITY:], q, rec[R_ROPE_FORCE:R_ROPE_FORCE + 3], rec[R_TIP:R_TIP + 3],
+                   rec[R_STABILITY:R_STABILITY + 5])
+    checked = rec.size if setup[U_STABILITY] != 0.0 else R_STABILITY  # NaN where it is not modelled
+    for i in range(checked):  # noqa: SIM110 - a loop numba compiles
         if not math.isfinite(rec[i]):
             return False
     return True
@@ -387,4 +398,4 @@ def run(
     return 0
 
 
-assert TICK_FLOATS > R_BODY_VELOCITY + 2
+assert TICK_FLOATS == R_STABILITY + 5

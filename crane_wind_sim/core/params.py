@@ -18,7 +18,7 @@ from .schema import JOINT_NAMES, AnemometerMount, RopeModel, StalePolicy, WindPr
 
 __all__ = [
     'JOINT_NAMES', 'AeroParams', 'CraneParams', 'InitialParams', 'InputParams', 'IntegratorParams',
-    'JointLimits', 'LoadParams', 'RopeParams', 'SimParams',
+    'JointLimits', 'LoadParams', 'RopeParams', 'SimParams', 'StabilityParams',
 ]
 
 Vec3 = tuple[float, float, float]
@@ -266,6 +266,45 @@ class InputParams:
 
 
 @dataclass(frozen=True)
+class StabilityParams:
+    """The crane's masses and outrigger pads, for the reactions and the tipping margin (core/stability.py).
+
+    Attributes:
+        enabled: Compute them (False: not modelled; the records hold NaN).
+        carrier_mass: The carrier's mass, kg.
+        carrier_centre_of_mass: Its centre of mass in the carrier (world) frame, m.
+        superstructure_mass: The superstructure with its counterweight, kg.
+        superstructure_centre_of_mass: Its centre of mass in the slewing frame (x along the boom), m.
+        boom_mass: The boom's mass, kg.
+        boom_centre_fraction: Its centre of mass along the jib, as a fraction of the jib length.
+        pads_x, pads_y: The four pads in the carrier frame, m, counter-clockwise, a convex quadrilateral.
+    """
+
+    enabled: bool = _D['stability.enabled']
+    carrier_mass: float = _D['stability.carrier_mass']
+    carrier_centre_of_mass: Vec3 = _D['stability.carrier_centre_of_mass']
+    superstructure_mass: float = _D['stability.superstructure_mass']
+    superstructure_centre_of_mass: Vec3 = _D['stability.superstructure_centre_of_mass']
+    boom_mass: float = _D['stability.boom_mass']
+    boom_centre_fraction: float = _D['stability.boom_centre_fraction']
+    pads_x: tuple[float, float, float, float] = _D['stability.pads_x']
+    pads_y: tuple[float, float, float, float] = _D['stability.pads_y']
+
+    def __post_init__(self) -> None:
+        check_fields(self, 'stability')
+        x, y = self.pads_x, self.pads_y
+        for i in range(4):
+            j, k = (i + 1) % 4, (i + 2) % 4
+            turn = (x[j] - x[i]) * (y[k] - y[j]) - (y[j] - y[i]) * (x[k] - x[j])
+            if not turn > 0.0:
+                msg = (
+                    f'stability.pads.x = {list(x)!r}, stability.pads.y = {list(y)!r} m: the pads must form a '
+                    f'convex quadrilateral, counter-clockwise (pads {i}, {j}, {k} turn clockwise or lie on a line)'
+                )
+                raise ParameterError(msg)
+
+
+@dataclass(frozen=True)
 class SimParams:
     """Everything the simulation needs."""
 
@@ -276,6 +315,7 @@ class SimParams:
     initial: InitialParams = field(default_factory=InitialParams)
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
     inputs: InputParams = field(default_factory=InputParams)
+    stability: StabilityParams = field(default_factory=StabilityParams)
     gravity: float = _D['gravity']
 
     def __post_init__(self) -> None:

@@ -92,6 +92,17 @@ class ParamSpec:
     """Where the core takes it: an attribute path of SimParams ('aero.air_density'); None: not the core's."""
     convert: Callable[[Mapping[str, Any]], Any] | None = None
     """The core's value from all parameter values, where it is not the parameter's own value."""
+    quiet: bool = False
+    """Left out of the records of a run's parameters (a bag's dump, ~/applied/parameters) while at its
+    default: a feature that is off by default leaves the record of a run without it as it was."""
+
+    def unrecorded(self, value: Any) -> bool:
+        """Tell whether value is left out of the records of a run's parameters (quiet and the default)."""
+        if not self.quiet:
+            return False
+        if self.kind.endswith('_array'):
+            return list(value) == list(self.default)
+        return bool(value == self.default)
 
     def core_value(self, values: Mapping[str, Any]) -> Any:
         """Return what the core takes of values (flat parameter values): arrays as tuples, [] as None if optional."""
@@ -282,6 +293,44 @@ PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec(name='safety.load_chart.rated_loads', kind='double_array', default=list(safety.EXAMPLE_CHART_LOADS),
               unit='kg',
               description='Load chart: the rated load at each radius, kg, linear between them (0 beyond the last).'),
+    ParamSpec(name='stability.enabled', kind='bool', default=False, read_only=True,
+              description='Compute the outrigger reactions and the tipping margin (core/stability.py); '
+                          'false: not modelled, and neither is published.', target='stability.enabled', quiet=True),
+    ParamSpec(name='stability.carrier.mass', kind='double', default=12000.0, unit='kg', read_only=True,
+              description="The carrier's mass (chassis and outriggers, not slewing), kg.", low=0.0, high=1.0e7,
+              target='stability.carrier_mass', quiet=True),
+    ParamSpec(name='stability.carrier.centre_of_mass', kind='double_array', default=[0.0, 0.0, 1.0], unit='m',
+              read_only=True, description="The carrier's centre of mass [x, y, z] in the carrier frame (the world "
+                                          'frame: the slew axis at its origin, the ground at z = 0), m.',
+              length=3, target='stability.carrier_centre_of_mass', quiet=True),
+    ParamSpec(name='stability.superstructure.mass', kind='double', default=6000.0, unit='kg', read_only=True,
+              description='The superstructure with its counterweight (slewing with the crane), kg.',
+              low=0.0, high=1.0e7, target='stability.superstructure_mass', quiet=True),
+    ParamSpec(name='stability.superstructure.centre_of_mass', kind='double_array', default=[-1.0, 0.0, 1.5],
+              unit='m', read_only=True,
+              description="The superstructure's centre of mass [x, y, z] in the slewing frame (x along the boom's "
+                          'horizontal direction, z up, the origin on the slew axis at the ground), m.',
+              length=3, target='stability.superstructure_centre_of_mass', quiet=True),
+    ParamSpec(name='stability.boom.mass', kind='double', default=1500.0, unit='kg', read_only=True,
+              description='The boom (jib) mass, kg.', low=0.0, high=1.0e7, target='stability.boom_mass', quiet=True),
+    ParamSpec(name='stability.boom.centre_fraction', kind='double', default=0.5, read_only=True,
+              description="Where the boom's centre of mass lies along the jib, as a fraction of its length from "
+                          'the pivot (it luffs and telescopes with the boom).', low=0.0, high=1.0,
+              target='stability.boom_centre_fraction', quiet=True),
+    ParamSpec(name='stability.pads.x', kind='double_array', default=[2.5, -2.5, -2.5, 2.5], unit='m',
+              read_only=True, description='The four outrigger pads x in the carrier frame, m, counter-clockwise '
+                                          '(a convex quadrilateral, with stability.pads.y).',
+              length=4, target='stability.pads_x', quiet=True),
+    ParamSpec(name='stability.pads.y', kind='double_array', default=[2.2, 2.2, -2.2, -2.2], unit='m',
+              read_only=True, description='The four outrigger pads y in the carrier frame, m.',
+              length=4, target='stability.pads_y', quiet=True),
+    ParamSpec(name='stability.margin_limit', kind='double', default=1.0 / 0.85,
+              description='The least tipping margin (tipping load over load): under it /diagnostics reports an '
+                          'error. Default 1/0.85: ASME B30.5 rates a crane on outriggers at 85 % of its tipping '
+                          'load.', low=1.0, high=100.0, quiet=True),
+    ParamSpec(name='stability.warn_fraction', kind='double', default=0.1,
+              description="/diagnostics warns of a near lift-off when a pad's reaction falls under this fraction "
+                          'of the mean reaction.', low=0.0, high=1.0, quiet=True),
     ParamSpec(name='joy.enable_button', kind='integer', default=0,
               description="The joystick's dead-man button: its axes act while it is held; -1: always.",
               low=-1, high=1000),

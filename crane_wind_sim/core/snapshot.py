@@ -2,7 +2,8 @@
 
 A TICK record holds the state the kernel carries from tick to tick (the load's state vector, the
 joints, the integrator's next step), the inputs that acted over the tick, and what follows from
-them (tension, rope force, hook, boom tip, wind and its force, Bryant angles, ...). The load's
+them (tension, rope force, hook, boom tip, wind and its force, Bryant angles, ...; the outrigger
+reactions and the tipping margin, NaN unless stability.enabled). The load's
 position, velocity, orientation and angular velocity are named views into its state vector, so the
 state is held once. All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
 float array, which the compiled kernel fills by the offsets FLOAT_OFFSET gives (kernel.py) and the
@@ -38,6 +39,8 @@ _STORED: tuple[tuple[str, int], ...] = (
     ('constraint_error', 1),
     ('slack', 1),
     ('body_velocity', 3),
+    ('outrigger_reactions', 4),
+    ('tipping_margin', 1),
 )
 """The record's fields in memory order, with their number of floats."""
 

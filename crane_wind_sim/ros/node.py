@@ -622,6 +622,7 @@ class CraneSimNode(Node):
             changed = {
                 n: (config.SPECS[n].kind, v) for n, v in self._values.items()
                 if n in config.SPECS and (before is None or before.get(n) != v)
+                and not (before is None and config.SPECS[n].unrecorded(v))
             }
             if changed or before is None:
                 event = interface.parameter_event(t, self.get_fully_qualified_name(), changed, first=before is None)
