@@ -27,7 +27,7 @@ from .core import Snapshot
 from .core.jit import jit
 from .core.rotation import quat_to_matrix, to_body
 from .core.snapshot import FLOAT_OFFSET, empty_records, records
-from .interface import INPUTS, OUTPUTS, TYPESTORE, ZERO, Output, Part
+from .interface import INPUTS, OUTPUTS, STABILITY_OUTPUTS, TYPESTORE, ZERO, Output, Part
 from .stamps import NS_PER_S, split
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
@@ -214,6 +214,9 @@ def layout(output: Output, *, frame_id: str, load_frame_id: str) -> _Layout:
             out.string(frames[part.arg])
         elif part.kind == 'strings':
             out.strings(part.arg)
+        elif part.kind == 'uint32':
+            for value in part.arg:
+                out.uint32(value)
         elif part.kind == 'doubles':
             out.doubles(len(_columns(part.arg)))
         elif part.kind == 'sequence':
@@ -227,7 +230,8 @@ def layout(output: Output, *, frame_id: str, load_frame_id: str) -> _Layout:
     return out
 
 
-ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {key: row_columns(o) for key, o in OUTPUTS.items()}
+_ALL_OUTPUTS = {**OUTPUTS, **STABILITY_OUTPUTS}
+ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {key: row_columns(o) for key, o in _ALL_OUTPUTS.items()}
 """Which record column (core/snapshot.py) fills each number of each run of doubles of an output."""
 
 
@@ -248,7 +252,8 @@ class OutputEncoder:
         """Work out every output's layout for these frame ids."""
         self.frame_id = frame_id
         self.load_frame_id = load_frame_id
-        self._layouts = {key: layout(o, frame_id=frame_id, load_frame_id=load_frame_id) for key, o in OUTPUTS.items()}
+        self._layouts = {key: layout(o, frame_id=frame_id, load_frame_id=load_frame_id)
+                         for key, o in _ALL_OUTPUTS.items()}
         self._packers = {key: lo.packer() for key, lo in self._layouts.items()}
         self._encoders = {key: lo.encoder() for key, lo in self._layouts.items()}
 

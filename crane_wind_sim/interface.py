@@ -51,7 +51,8 @@ class Part(NamedTuple):
     """One part of an output message's CDR layout, in order (cdr.py builds the bytes from them).
 
     kind 'header': the stamp and a frame id (arg 'frame_id', or '' for none); 'string': a frame id
-    (arg 'load_frame_id'); 'strings': constant strings (arg); 'doubles': a run of numbers, each a
+    (arg 'load_frame_id'); 'strings': constant strings (arg); 'uint32': constant uint32 numbers
+    (arg); 'doubles': a run of numbers, each a
     column (arg); 'sequence': the same with its uint32 length before it; 'zeros': arg doubles of 0.0.
     A column is a field of the TICK record (core/snapshot.py) taken whole, a (field, index) for
     one of its numbers, or ZERO.
@@ -124,6 +125,28 @@ OUTPUTS: dict[str, Output] = {
 }
 """Every output, one record each: adding an output is one entry here (and, for a new quantity, its field in
 core/snapshot.py's record, filled by core/kernel.py)."""
+
+STABILITY_OUTPUTS: dict[str, Output] = {
+    'outrigger_reactions': Output(
+        'crane/outrigger_reactions', 'std_msgs/msg/Float64MultiArray', 'output',
+        "with `stability.enabled`: the outrigger pads' reactions, N, in the order of `stability.pads.x` "
+        '(0: lifted off); one dimension labelled pads',
+        (Part('strings', ('pads',)), Part('uint32', (4, 4, 0)), sequence('outrigger_reactions'))),
+    'tipping_margin': Output('crane/tipping_margin', 'std_msgs/msg/Float64', 'output',
+                             'with `stability.enabled`: the tipping margin, stabilising over overturning moment '
+                             'about the critical tipping line (1: tipping)',
+                             (doubles('tipping_margin'),)),
+}
+"""The outputs of the outrigger reactions and the tipping margin (core/stability.py): only with
+``stability.enabled`` (outputs()), so that a run without it has the outputs of OUTPUTS alone."""
+
+
+def outputs(values: Mapping[str, Any]) -> dict[str, Output]:
+    """Return the outputs a run with these parameter values has: OUTPUTS, then those it turns on."""
+    if values.get('stability.enabled', False):
+        return {**OUTPUTS, **STABILITY_OUTPUTS}
+    return OUTPUTS
+
 
 APPLIED: dict[str, Topic] = {
     'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied',

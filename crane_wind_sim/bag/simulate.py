@@ -31,7 +31,7 @@ from ..cdr import InputEncoder, OutputEncoder, output_messages
 from ..core import Simulation, Snapshot
 from ..core.checks import number
 from ..errors import SimulateError
-from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
+from ..interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, outputs, resolve
 from ..offline import InputMessage, batches, run
 from ..package import __version__
 from ..scenarios import DEFAULT_SCENARIO, SCENARIOS
@@ -198,7 +198,7 @@ def simulate(
         for t in INPUTS.values():
             writer.add_topic(resolve(t.name), t.msgtype,
                              qos=None if t.qos != 'sensor' else qos_profile(reliability='best_effort', depth=5))
-        for output in OUTPUTS.values():
+        for output in outputs(values).values():
             writer.add_topic(resolve(output.name), output.msgtype)
         marks = _Markers(values, writer) if o.markers else None
         loop = _batched if o.batch else _per_tick
@@ -248,8 +248,11 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
               warn: Callable[[str], None] | None) -> None:
     """The tick-by-tick loop: rosbags messages of each tick's snapshot, written one by one."""
     frame_id, load_frame = values['frame_id'], values['load_frame_id']
-    out_topics = {key: resolve(t.name) for key, t in OUTPUTS.items()}
+    out_topics = {key: resolve(t.name) for key, t in outputs(values).items()}
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
+    more = [(key, t.msgtype) for key, t in outputs(values).items() if key not in OUTPUTS]
+    encoder = OutputEncoder(frame_id=frame_id, load_frame_id=load_frame)
+    typestore = jazzy_typestore()
     last: int | None = None
 
     def fed() -> Iterator[InputMessage]:
@@ -264,6 +267,9 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
             last = snap.time_ns
             for key, msg in output_messages(snap, frame_id=frame_id, load_frame_id=load_frame).items():
                 writer.write(out_topics[key], snap.time_ns, msg)
+            for key, msgtype in more:  # not in a Snapshot: from the record
+                data = encoder.pack_rows(key, np.array([snap.time_ns]), sim.snapshot_row()[None])[0].tobytes()
+                writer.write(out_topics[key], snap.time_ns, typestore.deserialize_cdr(data, msgtype))
         if marks is not None and marks.due(snap.time_ns):
             writer.write(marks.topic, snap.time_ns, markers.marker_array(snap, marks.params))
         progress(snap.time_ns)
@@ -282,7 +288,8 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     """
     frame_id = values['frame_id']
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=values['load_frame_id'])
-    out_topics = [resolve(t.name) for t in OUTPUTS.values()]
+    keys = list(outputs(values))
+    out_topics = [resolve(outputs(values)[k].name) for k in keys]
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
     typestore = jazzy_typestore()
     packer = InputEncoder()
@@ -333,7 +340,7 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
         index = np.where(after, np.searchsorted(ticks_chosen, at, side='right'),
                          np.searchsorted(ticks_chosen, at, side='left')).tolist()
         placed = [(i, e[2], e[3], e[4]) for i, e in zip(index, here, strict=True)]
-        payloads = [encoder.pack_rows(key, out_times, rows[out_rows]) for key in OUTPUTS]
+        payloads = [encoder.pack_rows(key, out_times, rows[out_rows]) for key in keys]
         writer.write_rows(out_topics, out_times, payloads, placed)
         base += n
         progress(int(times[-1]))

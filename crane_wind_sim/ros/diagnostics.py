@@ -2,8 +2,9 @@
 
 One status per concern: the integrator, each wind input, the commands, the rope, the
 3-second gust at the boom tip against the crane wind limits (core.safety: the paper's 10 / 17 /
-20 m/s and, for the lift, EN 13000's permissible speed), and the load-moment indicator (the rope's
-load against the load chart at the working radius, with those wind limits beside it).
+20 m/s and, for the lift, EN 13000's permissible speed), the load-moment indicator (the rope's
+load against the load chart at the working radius, with those wind limits beside it) and, with
+stability.enabled, the outrigger reactions and the tipping margin (core/stability.py).
 """
 
 from __future__ import annotations
@@ -362,6 +363,41 @@ def load_moment_status(
     return Status(Level(int(lm.level)), name, lm.message, values)
 
 
+class StabilityReport(NamedTuple):
+    """The outrigger reactions and the tipping margin of the last good tick, with their limits."""
+
+    reactions: tuple[float, ...]
+    """N, in pad order (0: lifted off)."""
+    margin: float
+    """Stabilising over overturning moment about the critical tipping line."""
+    margin_limit: float
+    """stability.margin_limit."""
+    warn_fraction: float
+    """stability.warn_fraction: a reaction under it times the mean one is near lift-off."""
+
+
+def stability_status(prefix: str, r: StabilityReport | None) -> Status:
+    """Return the outriggers' status: ERROR when a pad lifts or the margin is under its limit, WARN near lift-off."""
+    name = f'{prefix}: outriggers'
+    if r is None or not all(math.isfinite(x) for x in (*r.reactions, r.margin)):
+        return Status(Level.STALE, name, 'no state yet')
+    mean = sum(r.reactions) / len(r.reactions)
+    least = min(range(len(r.reactions)), key=lambda i: r.reactions[i])
+    values = (
+        *((f'pad {i} reaction (N)', f'{x:.6g}') for i, x in enumerate(r.reactions)),
+        ('tipping margin', f'{r.margin:.4g}'),
+        ('margin limit', f'{r.margin_limit:.4g}'),
+    )
+    lifted = [i for i, x in enumerate(r.reactions) if x <= 0.0]
+    if r.margin < r.margin_limit:
+        return Status(Level.ERROR, name, f'tipping margin {r.margin:.3g} under the limit {r.margin_limit:.3g}', values)
+    if lifted:
+        return Status(Level.ERROR, name, f'pad {", ".join(map(str, lifted))} lifted off', values)
+    if r.reactions[least] < r.warn_fraction * mean:
+        return Status(Level.WARN, name, f'pad {least} near lift-off ({r.reactions[least]:.4g} N)', values)
+    return Status(Level.OK, name, f'all pads down, tipping margin {r.margin:.3g}', values)
+
+
 def statuses(
     prefix: str,
     *,
@@ -372,6 +408,8 @@ def statuses(
     assessment: Assessment | None,
     wind_fresh: bool,
     lift: LiftParams | None = None,
+    stability: StabilityReport | None = None,
+    outriggers: bool = False,
 ) -> list[Status]:
     """Return every status of the node, in a fixed order.
 
@@ -384,6 +422,8 @@ def statuses(
         assessment: The 3-second gust at the boom tip against the limits, None before any wind.
         wind_fresh: Whether any wind source is fresh.
         lift: The lift, for the load-moment indicator (None: no load-moment status).
+        stability: The outriggers of the last good tick (None: none yet).
+        outriggers: Whether to report the outriggers (stability.enabled).
 
     Returns:
         The statuses.
@@ -396,4 +436,5 @@ def statuses(
         rope_status(prefix, snapshot),
         wind_limit_status(prefix, assessment, fresh=wind_fresh, at_load=at_load),
         *(() if lift is None else (load_moment_status(prefix, snapshot, lift, assessment),)),
+        *((stability_status(prefix, stability),) if outriggers else ()),
     ]

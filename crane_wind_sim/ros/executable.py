@@ -288,7 +288,8 @@ def simulator_usage() -> Usage:
     from .. import interface, markers
 
     groups: tuple[tuple[str, Iterable[interface.Topic | interface.Output]], ...] = (
-        ('in', interface.INPUTS.values()), ('out', [*interface.OUTPUTS.values(), markers.TOPIC]),
+        ('in', interface.INPUTS.values()),
+        ('out', [*interface.OUTPUTS.values(), markers.TOPIC, *interface.STABILITY_OUTPUTS.values()]),
         ('applied', interface.APPLIED.values()))
     return Usage(
         'crane_sim',

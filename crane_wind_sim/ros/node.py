@@ -68,7 +68,7 @@ from ..core import (
     safety,
 )
 from ..core.kernel import MIN_TIP_HEIGHT
-from ..core.snapshot import empty_records
+from ..core.snapshot import empty_records, records
 from ..core.wind import GustMeter
 from . import convert, diagnostics, parameters, sim_interfaces, tf, trajectories, wind
 from .diagnostics import Counts, TopicCounter
@@ -168,7 +168,7 @@ class CraneSimNode(Node):
         # A throw-away tick first, down the path the loop takes: with numba its functions compile
         # (or load from the cache) now, at start, and not in the first tick of the loop.
         warm = Simulation(checked.sim)
-        self._encoder.row_packer(list(interface.OUTPUTS)).pack(warm.time_ns, warm.advance().rows[0])
+        self._encoder.row_packer(list(interface.outputs(values))).pack(warm.time_ns, warm.advance().rows[0])
         self._packer = self._encoder.row_packer(())
         self._clock_packer = cdr.ClockPacker()
         self._row = empty_records(1)[0]
@@ -285,7 +285,7 @@ class CraneSimNode(Node):
                 convert.message_class(topic.msgtype), topic.name, _qos(topic.qos),
                 qos_overriding_options=QoSOverridingOptions.with_default_policies(),
             )
-            for key, topic in interface.OUTPUTS.items()
+            for key, topic in interface.outputs(self._values).items()
         }
         self._applied_publishers = self._create_applied_publishers()
         self._announced: Applied | None = None
@@ -910,6 +910,8 @@ class CraneSimNode(Node):
             assessment=self._assessment(),
             wind_fresh=fresh,
             lift=self._lift,
+            stability=self._stability_report(),
+            outriggers=bool(self._values.get('stability.enabled', False)),
         )
         if mark:
             for c in self._counters.values():
@@ -920,6 +922,15 @@ class CraneSimNode(Node):
             self._report_sim = sim_now
             self._tick_ns_sum = self._tick_ns_max = self._ticks_in_report = 0
         return out
+
+    def _stability_report(self) -> diagnostics.StabilityReport | None:
+        """Return the outriggers of the last good tick (None before one, or with stability off)."""
+        if not self._values.get('stability.enabled', False) or not self._ticks:
+            return None
+        rec = records(self._row)
+        return diagnostics.StabilityReport(
+            tuple(rec['outrigger_reactions'].tolist()), float(rec['tipping_margin']),
+            self._values['stability.margin_limit'], self._values['stability.warn_fraction'])
 
     def _wind_report(
         self, source: int, name: str, counts: tuple[Counts, ...], height: float | None, now: int
