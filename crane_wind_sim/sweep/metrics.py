@@ -48,6 +48,17 @@ METRICS: tuple[Metric, ...] = (
 )
 """The metrics of a run, in table order."""
 
+STABILITY_METRICS: tuple[Metric, ...] = (
+    Metric('min_tipping_margin', 'smallest tipping margin over the samples (core/stability.py: stabilising over '
+           'overturning moment about the critical tipping line; 1 tips); only with stability.enabled'),
+)
+"""The metrics after METRICS of a sweep in which stability.enabled is set or swept."""
+
+
+def metrics_of(stability: bool) -> tuple[Metric, ...]:
+    """Return the metrics of a sweep's table: METRICS, then STABILITY_METRICS if stability is on in it."""
+    return (*METRICS, *STABILITY_METRICS) if stability else METRICS
+
 _THRESHOLD_COLUMNS = {
     'restricted': 'time_above_10_s', 'anchor': 'time_above_17_s', 'stop': 'time_above_20_s',
     'EN 13000': 'time_above_en13000_s',

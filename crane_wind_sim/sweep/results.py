@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from ..errors import SweepError
-from .metrics import METRICS
+from .metrics import metrics_of
 from .runs import RunDef
 from .simulate import RunResult
 from .spec import SweepSpec
@@ -133,7 +133,12 @@ class Journal:
 def columns(spec: SweepSpec) -> list[str]:
     """Return the table's columns."""
     return ['run', 'point', 'replicate', 'seed', *(n for n, _ in spec.parameters),
-            *(m.name for m in METRICS), 'status', 'error']
+            *(m.name for m in metrics_of(stability_in(spec))), 'status', 'error']
+
+
+def stability_in(spec: SweepSpec) -> bool:
+    """Tell whether stability.enabled is set in the sweep's base or swept (its table has the margin)."""
+    return bool(spec.base.get('stability.enabled', False)) or any(n == 'stability.enabled' for n, _ in spec.parameters)
 
 
 def _cell(value: Any) -> str:
@@ -152,7 +157,7 @@ def row(run: RunDef, result: RunResult) -> dict[str, Any]:
     """Return a run's row of the table, as values (not text)."""
     out: dict[str, Any] = {'run': run.number, 'point': run.point, 'replicate': run.replicate, 'seed': run.seed}
     out.update(run.values)
-    for m in METRICS:
+    for m in metrics_of(True):
         out[m.name] = None if result.metrics is None else result.metrics.get(m.name)
     out['status'] = result.status
     out['error'] = result.error

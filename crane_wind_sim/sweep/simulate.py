@@ -26,9 +26,10 @@ from ..core.aero import profile_factor
 from ..core.crane import boom_tip
 from ..core.inputs import ABSURD_WIND, HeldInputs
 from ..core.params import JOINT_NAMES, SimParams
+from ..core.snapshot import FLOAT_OFFSET
 from ..core.wind import Constant, Kaimal, Recorded, eog_speed, to_world, turbulence_intensity
 from ..errors import one_line
-from .metrics import METRICS, chart_use, residual_swing, rope_angles, wind_limits
+from .metrics import METRICS, STABILITY_METRICS, chart_use, residual_swing, rope_angles, wind_limits
 from .runs import RunDef, node_values, sweep_values
 from .spec import SweepSpec
 
@@ -169,6 +170,7 @@ def _look(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Mov
     rope = [(first.hook[0] - first.boom_tip[0], first.hook[1] - first.boom_tip[1], first.hook[2] - first.boom_tip[2])]
     rest = [all(abs(v) <= r for v, r in zip(first.joint_velocities, at_rest))]
     slack = [first.slack]
+    margin = [float(sim.snapshot_row()[FLOAT_OFFSET['tipping_margin'][0]])]
     q_start = np.array([first.joint_positions])
     end = n if bad is None else bad
     for k0 in range(0, end, BLOCK_TICKS):
@@ -188,9 +190,10 @@ def _look(sim: Simulation, params: SimParams, wind: np.ndarray, moves: tuple[Mov
         rope += [tuple(r) for r in (rows['hook'] - rows['boom_tip']).tolist()]
         rest += (np.abs(rows['joint_velocities']) <= np.asarray(at_rest)).all(axis=1).tolist()
         slack += (rows['slack'] != 0.0).tolist()
+        margin += rows['tipping_margin'].tolist()
     if bad is not None:
         sim.set_wind(tuple(wind[bad].tolist()))  # raises the InputError that names the wind
-    return sample_t, tension, position, rope, rest, slack
+    return sample_t, tension, position, rope, rest, slack, margin
 
 
 def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
@@ -219,8 +222,8 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
     at_rest = [REST_FRACTION * lim.max_velocity for lim in params.crane.limits]
 
     speeds = np.hypot(wind[:, 0], wind[:, 1]) if not tip_wind else np.empty(n)
-    sample_t, tension, position, rope, rest, slack = _look(sim, params, wind, moves, n, dt, stride, tip_wind, at_rest,
-                                                           speeds)
+    sample_t, tension, position, rope, rest, slack, margin = _look(sim, params, wind, moves, n, dt, stride, tip_wind,
+                                                                   at_rest, speeds)
 
     t = np.asarray(sample_t)
     measured = t >= warmup - 1e-12
@@ -248,7 +251,10 @@ def simulate_run(spec: SweepSpec, run: RunDef) -> dict[str, Any]:
         'max_utilisation_pct': chart.utilisation,
         'max_utilisation_radius_m': chart.radius,
     }
-    return {m.name: out[m.name] for m in METRICS}
+    metrics = {m.name: out[m.name] for m in METRICS}
+    if params.stability.enabled:
+        metrics[STABILITY_METRICS[0].name] = float(np.min(np.asarray(margin)[measured]))
+    return metrics
 
 
 def execute_run(spec: SweepSpec, run: RunDef) -> RunResult:

@@ -12,6 +12,7 @@ import yaml
 
 from crane_wind_sim.control.cycle import cycle_velocities
 from crane_wind_sim.core import JOINT_NAMES
+from crane_wind_sim.core.snapshot import records
 from crane_wind_sim.sweep import SweepSpec, parse_spec
 
 SMALL: dict[str, Any] = {
@@ -59,14 +60,15 @@ def look_tick_by_tick(sim: Any, params: Any, wind: np.ndarray, moves: tuple, n: 
     signature, to stand in for it)."""
     timeout = params.inputs.command_timeout
     refresh = max(1, math.floor(0.5 * timeout / dt)) if timeout > 0.0 else n + 1
-    samples: tuple[list, ...] = ([], [], [], [], [], [])
+    samples: tuple[list, ...] = ([], [], [], [], [], [], [])
 
     def look() -> None:
         snap = sim.snapshot()
         h, tip = snap.hook, snap.boom_tip
         for out, value in zip(samples, (snap.time_ns * 1e-9, snap.tension, snap.position,
                                         (h[0] - tip[0], h[1] - tip[1], h[2] - tip[2]),
-                                        all(abs(v) <= r for v, r in zip(snap.joint_velocities, at_rest)), snap.slack)):
+                                        all(abs(v) <= r for v, r in zip(snap.joint_velocities, at_rest)), snap.slack,
+                                        float(records(sim.snapshot_row())['tipping_margin']))):
             out.append(value)
 
     command = [0.0] * len(JOINT_NAMES)

@@ -142,6 +142,7 @@ def test_gust_at_the_boom_tip_through_the_profile() -> None:
      {'cycle': 'paper', 'duration': 42.0, 'metrics': {'sample_rate_hz': 33.0}}),
     ({'wind.mean': 6.0, 'commands.timeout': 0.0, 'rate_hz': 250.0}, {'cycle': 'paper', 'duration': 41.0}),
     ({'wind.mean': 3.0}, {'duration': 7.0}),
+    ({'wind.mean': 12.0, 'stability.enabled': True}, {'cycle': 'paper', 'duration': 41.0}),
 ])
 def test_blocks_give_the_metrics_of_the_plain_tick_by_tick_run(parameters: dict[str, Any], top: dict[str, Any],
                                                               monkeypatch: pytest.MonkeyPatch) -> None:
