@@ -7,7 +7,8 @@ blocks), simulate_bench (`crane-wind-sim simulate` end to end on a 400-s crane c
 equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requirements.txt),
 node_bench (the node over DDS beside an empty rclpy node), sweep_bench, animate_bench (the
 cycle's GIF), tf_bench, record_bench (the recorder's CPU beside the node) and first_start_bench (the
-node's first pose from an empty compile cache and after the precompile). --quick is passed
+node's first pose from an empty compile cache and after the precompile), stability_bench (the core
+ with the outrigger reactions and tipping margin on and off). --quick is passed
 to node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
 """
 
@@ -28,7 +29,7 @@ def main() -> int:
     args = parser.parse_args()
     runs = [['core_bench.py'], ['simulate_bench.py'], ['mujoco_bench.py'],
             ['node_bench.py', *(['--quick'] if args.quick else [])], ['sweep_bench.py'], ['animate_bench.py'],
-            ['tf_bench.py'], ['record_bench.py'], ['first_start_bench.py']]
+            ['tf_bench.py'], ['record_bench.py'], ['first_start_bench.py'], ['stability_bench.py']]
     failed = 0
     for run in runs:
         print(f'\n=== {" ".join(run)} ===', flush=True)
