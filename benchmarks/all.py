@@ -8,7 +8,7 @@ equal accuracy; skipped with a note if MuJoCo is not installed: benchmarks/requi
 node_bench (the node over DDS beside an empty rclpy node), sweep_bench, animate_bench (the
 cycle's GIF), tf_bench, record_bench (the recorder's CPU beside the node) and first_start_bench (the
 node's first pose from an empty compile cache and after the precompile), stability_bench (the core
- with the outrigger reactions and tipping margin on and off). --quick is passed
+with the outrigger reactions and tipping margin on and off). --quick is passed
 to node_bench (shorter runs, 600 s of sim time for the memory figure instead of an hour).
 """
 
