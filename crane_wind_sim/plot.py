@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from . import stamps
 from .bag import BagError, read_messages
-from .interface import OUTPUTS, resolve
+from .interface import OUTPUTS, STABILITY_OUTPUTS, resolve
 
 _NEEDED = ('pose', 'bryant_angles', 'joint_states', 'wind')
 
@@ -108,4 +109,63 @@ def plot_bag(bag: str | Path, out_dir: str | Path) -> list[Path]:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     files.append(path)
+    files += _plot_outriggers(bag, out, plt)
     return files
+
+
+def _outrigger_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Return (t, 4 reactions) and (t, margin) rows of a bag's outrigger outputs (empty without them).
+
+    The arrays carry no stamp: the times are the bag's log times, which simulate sets to the sim time.
+    """
+    topics = {resolve(o.name): o.msgtype for o in STABILITY_OUTPUTS.values()}
+    reactions, margins = [], []
+    for m in read_messages(bag, topics=topics):
+        if m.msgtype.endswith('Float64MultiArray'):
+            reactions.append((m.time_ns * 1e-9, *list(m.msg.data)))
+        else:
+            margins.append((m.time_ns * 1e-9, m.msg.data))
+    return (np.array(reactions, dtype=float).reshape(-1, 5), np.array(margins, dtype=float).reshape(-1, 2))
+
+
+def _margin_limit(bag: Path) -> float:
+    """Return the run's stability.margin_limit from the bag's parameters (the default if not recorded)."""
+    import yaml
+
+    from . import config
+    from .bag.keys import PARAMS_KEY
+    from .bag.reader import bag_info
+
+    text = bag_info(bag).custom_data.get(PARAMS_KEY)
+    values = yaml.safe_load(text) if text else None
+    params: dict[str, Any] = {}
+    if isinstance(values, dict) and values:
+        params = dict(next(iter(values.values())).get('ros__parameters', {}))
+    return float(params.get('stability.margin_limit', config.SPECS['stability.margin_limit'].default))
+
+
+def _plot_outriggers(bag: Path, out: Path, plt: Any) -> list[Path]:
+    """Write outriggers.png (the pads' reactions and the tipping margin) if the bag has them."""
+    reactions, margins = _outrigger_series(bag)
+    if not reactions.size and not margins.size:
+        return []
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i in range(4):
+        if reactions.size:
+            axes[0].plot(reactions[:, 0], reactions[:, 1 + i] * 1e-3, label=f'pad {i}')
+    axes[0].set_ylabel('pad reaction [kN]')
+    if margins.size:
+        axes[1].plot(margins[:, 0], margins[:, 1], label='tipping margin')
+    axes[1].axhline(1.0, color='red', ls='--', lw=0.8, label='tipping (1)')
+    axes[1].axhline(_margin_limit(bag), color='grey', ls=':', lw=0.8, label='limit')
+    axes[1].set_ylabel('stabilising / overturning')
+    axes[1].set_xlabel('sim time [s]')
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='upper right', fontsize='small')
+    fig.suptitle(f'{bag.name}: outriggers')
+    fig.tight_layout()
+    path = out / 'outriggers.png'
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]

@@ -10,7 +10,8 @@ time. The Foxglove app (or app.foxglove.dev) decodes them as it decodes a ROS 2 
 foxglove/crane_wind_sim.json shows the crane.
 
 Topics by default: the simulator node's inputs and outputs, /clock, /diagnostics, its markers,
-/tf and /tf_static. The last message of a latched topic (/tf_static) is served again every
+/tf and /tf_static, and the outriggers' two (served once the node publishes them: stability.enabled).
+The last message of a latched topic (/tf_static) is served again every
 LATCHED_REPEAT_S, so that a client that connects later gets it too. A type that rclpy cannot
 import here (tf2_msgs/msg/TFMessage without a ROS install) or that is not a ROS 2 Jazzy type is
 reported once and skipped.
@@ -38,7 +39,7 @@ from . import config, frames
 from .bag.record import NOT_WITH_ALL, default_topics, subscription_qos
 from .bag.runtime import install_stop_signals, log_line, message_class, restore_signals
 from .errors import BagError, ViewError
-from .interface import resolve
+from .interface import STABILITY_OUTPUTS, resolve
 from .markers import TOPIC as MARKERS_TOPIC
 from .typestore import jazzy_typestore
 
@@ -71,9 +72,10 @@ class ViewOptions(NamedTuple):
 
 
 def view_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> list[str]:
-    """Return the topics served by default: record's, the node's markers, /tf and /tf_static."""
+    """Return the topics served by default: record's, the node's markers, /tf, /tf_static and the outriggers'."""
     names = default_topics(namespace=namespace, node=node)
-    extra = [resolve(MARKERS_TOPIC.name, namespace=namespace, node=node), frames.TF_TOPIC, frames.TF_STATIC_TOPIC]
+    extra = [resolve(MARKERS_TOPIC.name, namespace=namespace, node=node), frames.TF_TOPIC, frames.TF_STATIC_TOPIC,
+             *(resolve(o.name, namespace=namespace, node=node) for o in STABILITY_OUTPUTS.values())]
     return names + [x for x in extra if x not in names]
 
 

@@ -17,7 +17,7 @@ from crane_wind_sim import config, markers
 from crane_wind_sim.bag import read_messages
 from crane_wind_sim.cli import main
 from crane_wind_sim.core import ParameterError, Simulation, Snapshot
-from crane_wind_sim.interface import OUTPUTS, TYPESTORE, deserialize, resolve, serialize
+from crane_wind_sim.interface import OUTPUTS, STABILITY_OUTPUTS, TYPESTORE, deserialize, resolve, serialize
 from crane_wind_sim.markers import LEVEL_COLOURS, MarkerParams, WindLevel, marker_array, wind_level
 from crane_wind_sim.stamps import stamp_ns
 
@@ -290,7 +290,7 @@ def check_path(path: str, topics: dict[str, Any]) -> str:
 
 def published() -> dict[str, Any]:
     """Return what the node publishes: topic -> message type."""
-    topics: dict[str, Any] = {resolve(t.name): t.msgtype for t in OUTPUTS.values()}
+    topics: dict[str, Any] = {resolve(t.name): t.msgtype for t in (*OUTPUTS.values(), *STABILITY_OUTPUTS.values())}
     topics[resolve(markers.TOPIC.name)] = markers.TOPIC.msgtype
     topics['/diagnostics'] = 'diagnostic_msgs/msg/DiagnosticArray'
     return topics
@@ -322,7 +322,8 @@ def test_foxglove_layout_names_published_topics() -> None:
         for series in panel.get('paths', []):
             plotted.add(check_path(series['value'], topics))
     assert {'/joint_states', '/load/bryant_angles', '/diagnostics', '/studio_script/swing_angles',
-            '/studio_script/wind_safety', '/studio_script/load_moment'} <= plotted
+            '/studio_script/wind_safety', '/studio_script/load_moment', '/crane/outrigger_reactions',
+            '/crane/tipping_margin'} <= plotted
 
     def leaves(tree: Any) -> list[str]:
         return [tree] if isinstance(tree, str) else leaves(tree['first']) + leaves(tree['second'])

@@ -65,3 +65,14 @@ def test_bag_without_it_has_no_such_topic(tmp_path: Path) -> None:
     info = bag_info(out)
     assert not {resolve(o.name) for o in STABILITY_OUTPUTS.values()} & {t.topic for t in info.topics}
     assert 'stability' not in info.custom_data['crane_wind_sim.parameters']
+
+
+def test_plots_show_the_outriggers_only_with_them(tmp_path: Path) -> None:
+    """plot_bag adds outriggers.png for a bag with the outrigger outputs, and not for one without."""
+    from crane_wind_sim.plot import plot_bag
+
+    for on, name in ((True, 'on'), (False, 'off')):
+        out = tmp_path / name
+        simulate(SimulateOptions(scenario='paper-crane-cycle', duration_s=1.0, overrides=ON if on else (), out=out))
+        files = [p.name for p in plot_bag(out, tmp_path / f'{name}_plots')]
+        assert ('outriggers.png' in files) is on
