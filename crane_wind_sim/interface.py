@@ -155,14 +155,16 @@ APPLIED: dict[str, Topic] = {
     'wind': Topic('~/applied/wind', 'geometry_msgs/msg/Vector3Stamped', 'applied',
                   'the wind fed to the physics: after fusion and the stale policy, before the height profile'),
     'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied',
-                        'every parameter at the first tick, then each runtime change at the tick that takes it'),
+                        'every parameter at the first tick (but a quiet one at its default), then each runtime change '
+                        'at the tick that takes it'),
 }
 """What the node applied, sent at each tick at which it changes, stamped with that tick's start.
 
 ``joint_commands``: per joint the velocity command (after clamping and the dead-man timeout; 0
 while none acts) or the position target, the other NaN (core.Applied). ``wind``: the wind the
 physics takes, after the fusion of anemometers and the stale policy, before the height profile.
-``parameters``: at the first tick every parameter (``new_parameters``), then at each tick that
+``parameters``: at the first tick every parameter (``new_parameters``; a quiet one at its default
+left out, core.schema.ParamSpec.quiet), then at each tick that
 takes a runtime change the changed ones (``changed_parameters``). Transient local, so that a
 recorder that joins late still receives the history from the first tick."""
 

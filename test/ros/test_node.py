@@ -549,7 +549,8 @@ def test_applied_inputs_are_sent_where_they_change_and_replay_exactly(ros_domain
         winds = stamped('wind')
         assert [(t, m.vector.x) for t, m in winds] == [(0, 0.0), (2 * DT_NS, 7.0), (18 * DT_NS, 0.0)]
         events = stamped('parameters')
-        assert events[0][0] == 0 and len(events[0][1].new_parameters) == len(config.PARAMETERS)
+        recorded = [s for s in config.PARAMETERS if not s.unrecorded(s.default)]  # quiet ones at default left out
+        assert events[0][0] == 0 and len(events[0][1].new_parameters) == len(recorded)
         assert [(t, [p.name for p in m.changed_parameters]) for t, m in events[1:]] == [(5 * DT_NS, ['air.density'])]
 
         bag = tmp_path / 'applied'
