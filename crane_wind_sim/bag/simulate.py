@@ -32,7 +32,7 @@ from ..core.checks import number
 from ..errors import SimulateError
 from ..messages import markers
 from ..messages.cdr import InputEncoder, OutputEncoder
-from ..messages.interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, resolve
+from ..messages.interface import INPUTS, OUTPUTS, command_interfaces, input_key, input_topics, outputs, resolve
 from ..messages.typestore import jazzy_typestore
 from ..package import __version__
 from ..scenarios.builtin import DEFAULT_SCENARIO, SCENARIOS
@@ -201,7 +201,7 @@ def simulate(
                 continue  # a feature that is off: its topic stays out of the bag
             writer.add_topic(resolve(t.name), t.msgtype,
                              qos=None if t.qos != 'sensor' else qos_profile(reliability='best_effort', depth=5))
-        for output in OUTPUTS.values():
+        for output in outputs(values).values():
             writer.add_topic(resolve(output.name), output.msgtype)
         marks = _Markers(values, writer) if o.markers else None
         loop = _batched if o.batch else _per_tick
@@ -252,8 +252,9 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
     """The tick-by-tick loop: each tick's snapshot encoded message by message (OutputEncoder.encode)."""
     frame_id = values['frame_id']
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=values['load_frame_id'])
-    out_topics = {key: resolve(t.name) for key, t in OUTPUTS.items()}
+    out_topics = {key: resolve(t.name) for key, t in outputs(values).items()}
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
+    more = [key for key in outputs(values) if key not in OUTPUTS]
     last: int | None = None
 
     def fed() -> Iterator[InputMessage]:
@@ -266,8 +267,11 @@ def _per_tick(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any
         nonlocal last
         if period is None or markers.due(snap.time_ns, last, period):
             last = snap.time_ns
-            for key, topic in out_topics.items():
-                writer.write_raw(topic, snap.time_ns, encoder.encode(snap, key))
+            for key in OUTPUTS:
+                writer.write_raw(out_topics[key], snap.time_ns, encoder.encode(snap, key))
+            for key in more:  # not in a Snapshot: from the record
+                data = encoder.pack_rows(key, np.array([snap.time_ns]), sim.snapshot_row()[None])[0].tobytes()
+                writer.write_raw(out_topics[key], snap.time_ns, data)
         if marks is not None and marks.due(snap.time_ns):
             writer.write(marks.topic, snap.time_ns, markers.marker_array(snap, marks.params))
         progress(snap.time_ns)
@@ -286,7 +290,8 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
     """
     frame_id = values['frame_id']
     encoder = OutputEncoder(frame_id=frame_id, load_frame_id=values['load_frame_id'])
-    out_topics = [resolve(t.name) for t in OUTPUTS.values()]
+    keys = list(outputs(values))
+    out_topics = [resolve(outputs(values)[k].name) for k in keys]
     in_topics = {key: resolve(t.name) for key, t in INPUTS.items()}
     typestore = jazzy_typestore()
     packer = InputEncoder()
@@ -337,7 +342,7 @@ def _batched(sim: Simulation, inputs: list[InputMessage], values: dict[str, Any]
         index = np.where(after, np.searchsorted(ticks_chosen, at, side='right'),
                          np.searchsorted(ticks_chosen, at, side='left')).tolist()
         placed = [(i, e[2], e[3], e[4]) for i, e in zip(index, here, strict=True)]
-        payloads = [encoder.pack_rows(key, out_times, rows[out_rows]) for key in OUTPUTS]
+        payloads = [encoder.pack_rows(key, out_times, rows[out_rows]) for key in keys]
         writer.write_rows(out_topics, out_times, payloads, placed)
         base += n
         progress(int(times[-1]))

@@ -57,7 +57,8 @@ class Part(NamedTuple):
     """One part of an output message's CDR layout, in order (cdr.py builds the bytes from them).
 
     kind 'header': the stamp and a frame id (arg 'frame_id', or '' for none); 'string': a frame id
-    (arg 'load_frame_id'); 'strings': constant strings (arg); 'doubles': a run of numbers, each a
+    (arg 'load_frame_id'); 'strings': constant strings (arg); 'uint32': constant uint32 numbers
+    (arg); 'doubles': a run of numbers, each a
     column (arg); 'sequence': the same with its uint32 length before it; 'zeros': arg doubles of 0.0.
     A column is a field of the TICK record (core/snapshot.py) taken whole, a (field, index) for
     one of its numbers, or ZERO.
@@ -131,6 +132,28 @@ OUTPUTS: dict[str, Output] = {
 """Every output, one record each: adding an output is one entry here (and, for a new quantity, its field in
 core/snapshot.py's record, filled by core/kernel.py)."""
 
+STABILITY_OUTPUTS: dict[str, Output] = {
+    'outrigger_reactions': Output(
+        'crane/outrigger_reactions', 'std_msgs/msg/Float64MultiArray', 'output',
+        "with `stability.enabled`: the outrigger pads' reactions, N, in the order of `stability.pads.x` "
+        '(0: lifted off); one dimension labelled pads',
+        (Part('strings', ('pads',)), Part('uint32', (4, 4, 0)), sequence('outrigger_reactions'))),
+    'tipping_margin': Output('crane/tipping_margin', 'std_msgs/msg/Float64', 'output',
+                             'with `stability.enabled`: the tipping margin, stabilising over overturning moment '
+                             'about the critical tipping line (1: tipping)',
+                             (doubles('tipping_margin'),)),
+}
+"""The outputs of the outrigger reactions and the tipping margin (core/stability.py): only with
+``stability.enabled`` (outputs()), so that a run without it has the outputs of OUTPUTS alone."""
+
+
+def outputs(values: Mapping[str, Any]) -> dict[str, Output]:
+    """Return the outputs a run with these parameter values has: OUTPUTS, then those it turns on."""
+    if values.get('stability.enabled', False):
+        return {**OUTPUTS, **STABILITY_OUTPUTS}
+    return OUTPUTS
+
+
 APPLIED: dict[str, Topic] = {
     'joint_commands': Topic('~/applied/joint_commands', 'sensor_msgs/msg/JointState', 'applied',
                             'per joint the velocity command (after clamping and the dead-man timeout) or the '
@@ -138,7 +161,8 @@ APPLIED: dict[str, Topic] = {
     'wind': Topic('~/applied/wind', 'geometry_msgs/msg/Vector3Stamped', 'applied',
                   'the wind fed to the physics: after fusion and the stale policy, before the height profile'),
     'parameters': Topic('~/applied/parameters', 'rcl_interfaces/msg/ParameterEvent', 'applied',
-                        'every parameter at the first tick, then each runtime change at the tick that takes it'),
+                        'every parameter at the first tick (but a quiet one at its default), then each runtime change '
+                        'at the tick that takes it'),
     'base': Topic('~/applied/base_acceleration', 'geometry_msgs/msg/AccelStamped', 'applied',
                   'the base acceleration fed to the physics, at each tick at which it changes (none while the '
                   'base has not moved: (0, 0, 0))', optional=True),
@@ -148,7 +172,8 @@ APPLIED: dict[str, Topic] = {
 ``joint_commands``: per joint the velocity command (after clamping and the dead-man timeout; 0
 while none acts) or the position target, the other NaN (core.Applied). ``wind``: the wind the
 physics takes, after the fusion of anemometers and the stale policy, before the height profile.
-``parameters``: at the first tick every parameter (``new_parameters``), then at each tick that
+``parameters``: at the first tick every parameter (``new_parameters``; a quiet one at its default
+left out, core.schema.ParamSpec.quiet), then at each tick that
 takes a runtime change the changed ones (``changed_parameters``). ``base``: the base acceleration
 (core.Applied.base), sent only where it changes from (0, 0, 0) before it: a run on a base that
 stands still sends none. Transient local, so that a
