@@ -17,7 +17,7 @@ from crane_wind_sim.core import Simulation
 from crane_wind_sim.messages import interface
 from crane_wind_sim.resources import share_path
 from crane_wind_sim.ros.launch import domain_ids, isolated_domain
-from crane_wind_sim.scenarios.builtin import offline
+from crane_wind_sim.scenarios import offline
 from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.testing import CraneSim, KitError, bag_inputs, stamp_ns
 

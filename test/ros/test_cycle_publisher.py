@@ -31,7 +31,7 @@ from crane_wind_sim.ros.cycle_publisher import (
     slew_move,
 )
 from crane_wind_sim.ros.launch import wait_for
-from crane_wind_sim.scenarios.builtin import offline
+from crane_wind_sim.scenarios import offline
 from crane_wind_sim.stamps import NS_PER_S as S
 from crane_wind_sim.stamps import stamp_ns
 

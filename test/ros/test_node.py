@@ -16,7 +16,7 @@ from crane_wind_sim.core import ParameterError, Simulation
 from crane_wind_sim.messages import cdr, interface
 from crane_wind_sim.ros.diagnostics import Level
 from crane_wind_sim.ros.node import CraneSimNode
-from crane_wind_sim.scenarios.builtin import offline
+from crane_wind_sim.scenarios import offline
 from crane_wind_sim.stamps import stamp_ns
 
 from .support import RELIABLE_WIND, ROOT, TOPIC, Harness, all_finite, overrides, probing, running, send, step
