@@ -19,7 +19,7 @@ from crane_wind_sim.resources import share_path
 from crane_wind_sim.ros.launch import domain_ids, isolated_domain
 from crane_wind_sim.scenarios import offline
 from crane_wind_sim.stamps import NS_PER_S as S
-from crane_wind_sim.testing import CraneSim, KitError, bag_inputs, stamp_ns
+from crane_wind_sim.testing import CraneSim, KitError, Probe, bag_inputs, stamp_ns, wind_speed
 
 ROOT = Path(__file__).resolve().parents[1]
 CYCLE_INPUTS = share_path('bags', 'paper_crane_cycle_inputs')
@@ -63,6 +63,54 @@ def test_domain_range_from_the_environment(monkeypatch: pytest.MonkeyPatch) -> N
     monkeypatch.setenv('CRANE_SIM_DOMAIN_IDS', 'ten')
     with pytest.raises(KitError, match="CRANE_SIM_DOMAIN_IDS='ten' is not FIRST-LAST"), isolated_domain():
         pass
+
+
+def test_probes_publish_listen_with_receive_times_and_wait_on_the_graph(ros_domain_id: int) -> None:
+    """A probe's publisher waits for a subscriber; the listener keeps bytes and receive times; graph waits."""
+    with Probe(domain_id=ros_domain_id, name='listener') as ear, Probe(domain_id=ros_domain_id, name='talker') as mouth:
+        got = ear.listen('probe_test/speed', 'std_msgs/msg/Float64', wait=False)
+        assert ear.received == {'/probe_test/speed': got}
+        assert ear.listen('/probe_test/speed', 'std_msgs/msg/Float64', wait=False) is got  # once per topic
+        mouth.wait_matched('/probe_test/speed', subscribers=1, timeout=10.0)
+        assert mouth.others('/probe_test/speed') == (1, 0)
+        for value in (1.0, 2.0, 3.0):
+            mouth.publish('probe_test/speed', wind_speed(value))
+        ear.wait_for(lambda: len(got) == 3, what='three messages')
+        assert [m.data for m in got.messages] == [1.0, 2.0, 3.0]
+        assert len(got.times_ns) == 3 and got.times_ns == sorted(got.times_ns)
+        ear.wait_matched('/probe_test/speed', publishers=1, timeout=10.0)
+        assert ear.listen('/probe_test/speed', 'std_msgs/msg/Float64') is got  # a publisher is there
+        got.clear()
+        assert (got.raw, got.times_ns) == ([], [])
+
+
+def test_a_probe_calls_services_spins_added_nodes_and_fails_waits_by_name(ros_domain_id: int) -> None:
+    """call/trigger answer through the probe's executor; a wait out of time fails naming it; close() ends it all."""
+    from rclpy.node import Node
+    from std_srvs.srv import SetBool, Trigger
+
+    probe = Probe(domain_id=ros_domain_id, timeout=5.0)
+    server = Node('server', context=probe.context)
+    asked: list[bool] = []
+
+    def answer(request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+        asked.append(request.data)
+        response.success, response.message = True, 'set'
+        return response
+
+    server.create_service(SetBool, '/probe_test/set', answer)
+    server.create_service(Trigger, '/probe_test/trigger', lambda _, r: (setattr(r, 'message', 'done'), r)[1])
+    probe.add_node(server, own=True)
+    with probe:
+        assert probe.call(SetBool, '/probe_test/set', SetBool.Request(data=True)).message == 'set'
+        assert probe.trigger('/probe_test/trigger').message == 'done'
+        assert asked == [True]
+        with pytest.raises(AssertionError, match='timed out after 0.2 s waiting for the moon'):
+            probe.wait_for(lambda: False, timeout=0.2, what='the moon')
+        with pytest.raises(AssertionError, match='waiting for the service /probe_test/absent'):
+            probe.trigger('/probe_test/absent', timeout=0.2)
+    assert probe.closed and not probe.context.ok()
+    probe.close()  # once is enough
 
 
 def test_lockstep_feed_of_a_bag_matches_the_offline_simulator(crane_sim_factory) -> None:

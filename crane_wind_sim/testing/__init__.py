@@ -1,7 +1,9 @@
 """A test kit for controllers against the simulator: helpers and a pytest plugin.
 
-Its rooms: messages (inputs to publish, stamps, buffers of what came), simulator (SimOptions and
-CraneSim, the handle of the simulator under test), recording (a recorder kept in step with the
+Its rooms: messages (inputs to publish, stamps, buffers of what came), probe (Probe, a node of
+the test's own with its own context and executor: publishers, raw listening with receive times,
+service calls, graph waits, every wait with a deadline), simulator (SimOptions and CraneSim, the
+handle of the simulator under test: a Probe with the simulator beside it), recording (a recorder kept in step with the
 kit), plugin (the marker and the fixtures, re-exported here for the ``pytest11`` entry point
 ``crane_wind_sim.testing``) and waiting (KitError, and wait_for failing a test on time-out).
 
@@ -35,6 +37,7 @@ from __future__ import annotations
 from ..ros.launch import DOMAIN_IDS_ENV, Launched, isolated_domain
 from .messages import Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
 from .plugin import crane_sim, crane_sim_domain, crane_sim_factory, pytest_configure
+from .probe import Probe
 from .recording import Recording
 from .simulator import DEFAULT_OUTPUTS, CraneSim, SimOptions, crane_simulator, node_command
 from .waiting import KitError, wait_for
@@ -45,6 +48,7 @@ __all__ = [
     'CraneSim',
     'KitError',
     'Launched',
+    'Probe',
     'Received',
     'Recording',
     'SimOptions',

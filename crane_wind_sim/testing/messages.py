@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -91,14 +92,24 @@ def bag_inputs(
 
 
 class Received:
-    """The messages received on one topic, deserialized on demand (rosbags objects)."""
+    """The messages received on one topic, deserialized on demand (rosbags objects).
+
+    raw holds each message's CDR bytes and times_ns the monotonic time (time.monotonic_ns()) it
+    came, one for one.
+    """
 
     def __init__(self, topic: str, msgtype: str) -> None:
         """Start empty."""
         self.topic = topic
         self.msgtype = msgtype
         self.raw: list[bytes] = []
+        self.times_ns: list[int] = []
         self._decoded: list[Any] = []
+
+    def add(self, data: bytes) -> None:
+        """Keep a message that has just come (a raw subscription's callback)."""
+        self.times_ns.append(time.monotonic_ns())
+        self.raw.append(data)
 
     def __len__(self) -> int:
         """Return how many messages came."""
@@ -129,6 +140,7 @@ class Received:
     def clear(self) -> None:
         """Forget what came so far."""
         self.raw.clear()
+        self.times_ns.clear()
         self._decoded.clear()
 
     def since(self, time_ns: int) -> list[Any]:

@@ -20,11 +20,12 @@ from ..messages import interface
 from ..resources import share_path
 from ..ros.launch import Launched, isolated_domain
 from .messages import Received, bag_inputs, joint_command, stamp_ns, wind_speed, wind_velocity
+from .probe import QUEUE_DEPTH, Probe
 from .recording import RECORD_MARK_TOPIC, RECORDER_NODE, Recording
-from .waiting import KitError, wait_for
+from .waiting import KitError
 
 if TYPE_CHECKING:
-    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
 
 # rclpy is imported inside the functions: loading this plugin must not need a ROS install.
 
@@ -32,9 +33,8 @@ DEFAULT_PARAMS = share_path('msg_config', 'paper_crane.yaml')
 DEFAULT_OUTPUTS = ('pose', 'joint_states', 'boom_tip', 'tension')
 """Output topics (interface.OUTPUTS keys) the kit subscribes to unless told otherwise."""
 JOINT_STATE = 'sensor_msgs/msg/JointState'
-QUEUE_DEPTH = 1000
-"""Depth of the kit's publishers and subscriptions, and of the node's output publishers in
-lockstep: a step of up to this many ticks loses nothing, however slow a subscriber (a recorder)."""
+# QUEUE_DEPTH (the probe's) is also the depth of the node's output publishers in lockstep: a step
+# of up to this many ticks loses nothing, however slow a subscriber (a recorder).
 
 
 # Options -----------------------------------------------------------------------------------
@@ -89,8 +89,13 @@ def node_command() -> list[str]:
     return [exe] if exe else [sys.executable, '-m', 'crane_wind_sim.ros.executable']
 
 
-class CraneSim:
-    """The simulator running for a test, and the probe that talks to it (see the module doc)."""
+class CraneSim(Probe):
+    """The simulator running for a test, and the probe that talks to it (see the package doc).
+
+    A Probe (crane_wind_sim.testing.probe) whose spin also publishes the fed inputs that are due
+    (sim time) and checks the simulator's process, whose publishers wait for every subscription
+    the graph shows (and a recorder's), and which knows the simulator's services and outputs.
+    """
 
     def __init__(self, options: SimOptions = SimOptions(), *, domain_id: int | None = None,
                  log_dir: Path | None = None) -> None:
@@ -105,42 +110,27 @@ class CraneSim:
             KitError: The node did not start (its output is in the message).
             ParameterError: A bad parameter (in-process).
         """
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.node import Node
-
         self.options = options
         self.domain_id = int(os.environ.get('ROS_DOMAIN_ID', '0')) if domain_id is None else domain_id
+        self.values = self._values()
+        self.dt_ns = config.to_sim_params(self.values).integrator.dt_ns
         self._tmp = None if log_dir is not None else tempfile.TemporaryDirectory(prefix='crane_sim-')
         self.log_dir = log_dir if log_dir is not None else Path(self._tmp.name)  # type: ignore[union-attr]
         self.log_dir.mkdir(parents=True, exist_ok=True)
-        self.values = self._values()
-        self.dt_ns = config.to_sim_params(self.values).integrator.dt_ns
         self.time_ns = 0
         """The simulator's time as the kit knows it: the last tick's (lockstep) or /clock (sim time)."""
-        self.received: dict[str, Received] = {}
-        """Absolute topic -> what the kit received on it."""
         self.node: Any = None
         """The in-process CraneSimNode, None with process=True."""
         self.process: Launched | None = None
         self.launched: list[Launched] = []
         self._feed: list[tuple[int, str, Any]] = []
         self._fed = 0
-        self._publishers: dict[str, Any] = {}
         self._matched: set[str] = set()
-        self._clients: dict[str, Any] = {}
         self._dirty: dict[str, tuple[str, int]] = {}
         """Input topic -> (INPUTS key, count the in-process node must reach) since the last step."""
         self._sync: list[Received] = []
         self._recordings: list[Recording] = []
-        self._closed = False
-
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=self.domain_id)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.probe: Node = Node('crane_sim_test_probe', context=self.context, start_parameter_services=False)
-        self.executor.add_node(self.probe)
+        super().__init__(domain_id=self.domain_id, timeout=options.timeout)
         try:
             self._start()
         except BaseException:
@@ -201,10 +191,10 @@ class CraneSim:
             merged = {**file_values, **overrides}
             self.node = CraneSimNode(
                 context=self.context, parameter_overrides=[Parameter(n, value=v) for n, v in merged.items()])
-            self.executor.add_node(self.node)
+            self.add_node(self.node, own=True)
         # The input publishers first: announced now, they are matched by the time they are used.
         for t in interface.INPUTS.values():
-            self._publisher(t.name, t.msgtype, wait=False)
+            self.publisher(t.name, t.msgtype, wait=False)
         for key in o.outputs:
             out = interface.OUTPUTS[key]
             self.listen(out.name, out.msgtype, timeout=o.startup_timeout)
@@ -215,7 +205,7 @@ class CraneSim:
             self.probe.create_subscription(
                 Clock, '/clock', self._on_clock, QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
             return
-        self._client('step', o.startup_timeout)
+        self.client(*self._service('step'), timeout=o.startup_timeout)
         if o.process:
             # The node may send its first outputs before it has matched the kit's subscriptions
             # (DDS matches the two ends one after the other): step at rest until they come.
@@ -249,90 +239,47 @@ class CraneSim:
     def _on_clock(self, msg: Any) -> None:
         self.time_ns = max(self.time_ns, stamps.stamp_ns(msg.clock))
 
-    def topic(self, name: str) -> str:
-        """Return the absolute name of a topic of the simulator (relative names as the node sees them)."""
-        return interface.resolve(name)
-
-    # Spinning and waiting ----------------------------------------------------------------------
+    # Spinning --------------------------------------------------------------------------------
 
     def spin(self, timeout: float = 0.01) -> None:
         """Run the callbacks that are ready (wait at most timeout s); publish fed inputs that are due."""
-        self.executor.spin_once(timeout_sec=timeout)
+        super().spin(timeout)
         if not self.lockstep:
             self._publish_due(self.time_ns)
         if self.process is not None and not self.process.running:
             self.process.check()
 
-    def wait_for(self, condition: Callable[[], bool], *, timeout: float | None = None,
-                 what: str = 'a condition') -> None:
-        """Spin until condition() holds (wall-time deadline timeout s, default options.timeout).
-
-        Raises:
-            AssertionError: Not in time (a test failure); the message names what.
-        """
-        wait_for(condition, self.spin, timeout=timeout or self.options.timeout, what=what)
-
     # Topics ----------------------------------------------------------------------------------
-
-    def listen(self, topic: str, msgtype: str, *, timeout: float | None = None, wait: bool = True) -> Received:
-        """Subscribe (reliable, raw) to a topic once; return its buffer. Waits for a publisher if wait."""
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        from ..ros.convert import message_class
-
-        name = self.topic(topic)
-        if name not in self.received:
-            box = Received(name, msgtype)
-            self.received[name] = box
-            sub = self.probe.create_subscription(
-                message_class(msgtype), name, box.raw.append,
-                QoSProfile(depth=QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE), raw=True)
-            if wait:
-                self.wait_for(lambda: sub.get_publisher_count() > 0, timeout=timeout, what=f'a publisher of {name}')
-        return self.received[name]
 
     def output(self, key: str) -> Received:
         """Return the buffer of an output (interface.OUTPUTS key, e.g. 'pose'), subscribing if needed."""
         t = interface.OUTPUTS[key]
         return self.listen(t.name, t.msgtype)
 
-    def wait_matched(self, topic: str, *, subscribers: int = 0, publishers: int = 0,
-                     timeout: float | None = None) -> None:
-        """Wait until others (a controller) subscribe to / publish on a topic of the simulator.
+    def matched(self, topic: str, subscribers: int, publishers: int) -> bool:
+        """Tell whether the kit's and an in-process simulator's ends on topic have matched the others'.
 
-        Waits until the ROS graph shows at least that many subscriptions and publishers on topic
-        besides the kit's own, and, for an in-process simulator, until its own publisher or
-        subscription on topic has matched every one of them (a subprocess's cannot be asked: the
-        graph is then the test). Call it after launching a controller, before the first step.
+        wait_matched(topic, subscribers=, publishers=) waits for it: call it after launching a
+        controller, before the first step. The graph shows at least that many subscriptions and
+        publishers on topic besides the kit's own; the kit's publisher there and, in-process, the
+        simulator's own publisher or subscription on topic have matched every one of them (a
+        subprocess's cannot be asked: the graph is then the test).
         """
         name = self.topic(topic)
-        me = self.probe.get_name()
-
-        def others(infos: list[Any]) -> int:
-            return sum(1 for i in infos if i.node_name != me)
-
-        def ready() -> bool:
-            subs = others(self.probe.get_subscriptions_info_by_topic(name))
-            pubs = others(self.probe.get_publishers_info_by_topic(name))
-            if subs < subscribers or pubs < publishers:
-                return False
-            mine = self._publishers.get(name)
-            if mine is not None and mine.get_subscription_count() < subs:
-                return False
-            if self.node is None:
-                return True
-            for pub in self.node.publishers:
-                if pub.topic_name == name and pub.get_subscription_count() < subs + (name in self.received):
-                    return False
-            for sub in self.node.subscriptions:
-                if sub.topic_name == name and sub.get_publisher_count() < pubs + (name in self._publishers):
-                    return False
+        if not super().matched(name, subscribers, publishers):
+            return False
+        if self.node is None:
             return True
+        for pub in self.node.publishers:
+            if pub.topic_name == name and pub.get_subscription_count() < subscribers + (name in self.received):
+                return False
+        for sub in self.node.subscriptions:
+            if sub.topic_name == name and sub.get_publisher_count() < publishers + (name in self.publishers):
+                return False
+        return True
 
-        self.wait_for(ready, timeout=timeout,
-                      what=f'{subscribers} subscriber(s) and {publishers} publisher(s) on {name}')
-
-    def _publisher(self, topic: str, msgtype: str, *, wait: bool = True) -> Any:
+    def publisher(self, topic: str, msgtype: str, qos: QoSProfile | None = None, *, wait: bool = True,
+                  timeout: float | None = None) -> Any:
         """Return the kit's publisher on topic, made once; if wait, matched by its subscribers.
 
         Matched means: by at least one, by every subscription the graph shows on the topic, and
@@ -340,34 +287,17 @@ class CraneSim:
         feeds), a publisher is known to the processes started later as soon as they discover the
         kit, so that its first message is not lost to a subscriber that has not matched it yet.
         """
-        from rclpy.qos import QoSProfile, ReliabilityPolicy
-
-        from ..ros.convert import message_class
-
         name = self.topic(topic)
-        pub = self._publishers.get(name)
-        if pub is None:
-            pub = self.probe.create_publisher(
-                message_class(msgtype), name, QoSProfile(depth=QUEUE_DEPTH, reliability=ReliabilityPolicy.RELIABLE))
-            self._publishers[name] = pub
+        pub = super().publisher(name, msgtype, qos, wait=False)
         if wait and name not in self._matched:
             recording = any(name in r.topics for r in self._recordings if not r.stopped)
-
-            def matched() -> bool:
-                subs = self.probe.get_subscriptions_info_by_topic(name)
-                count = pub.get_subscription_count()
-                if count == 0 or count < len(subs):
-                    return False
-                return not recording or any(s.node_name == RECORDER_NODE for s in subs)
-
-            self.wait_for(matched, what=f'the subscribers of {name}')
+            self.wait_subscribed(name, every=True, node=RECORDER_NODE if recording else None, timeout=timeout)
             self._matched.add(name)
         return pub
 
-    def publish(self, topic: str, msg: Any) -> None:
+    def publish(self, topic: str, msg: Any, qos: QoSProfile | None = None) -> None:
         """Publish a rosbags message now on a topic (reliable); waits until its subscribers match."""
-        pub = self._publisher(topic, msg.__msgtype__)
-        pub.publish(interface.serialize(msg))
+        super().publish(topic, msg, qos)
         name = self.topic(topic)
         key = interface.input_key(name)
         if self.node is not None and key is not None:
@@ -400,7 +330,7 @@ class CraneSim:
         """
         items = list(items)
         for _, topic, msg in items:
-            self._publisher(topic, msg.__msgtype__, wait=False)
+            self.publisher(topic, msg.__msgtype__, wait=False)
         self._feed.extend(items)
         self._feed[self._fed:] = sorted(self._feed[self._fed:], key=lambda x: x[0])
 
@@ -433,22 +363,14 @@ class CraneSim:
 
     # Services --------------------------------------------------------------------------------
 
-    def _client(self, service: str, timeout: float | None = None) -> Any:
+    def _service(self, service: str) -> tuple[Any, str]:
+        """Return the type and the name of a service of the simulator (step, reset, pause)."""
         from std_srvs.srv import SetBool, Trigger
 
-        name = f'/{config.NODE_NAME}/{service}'
-        client = self._clients.get(name)
-        if client is None:
-            client = self.probe.create_client(SetBool if service == 'pause' else Trigger, name)
-            self.wait_for(client.service_is_ready, timeout=timeout, what=f'the service {name}')
-            self._clients[name] = client
-        return client
+        return SetBool if service == 'pause' else Trigger, f'/{config.NODE_NAME}/{service}'
 
     def _call(self, service: str, request: Any) -> Any:
-        client = self._client(service)
-        future = client.call_async(request)
-        self.wait_for(future.done, what=f'the answer of ~/{service}')
-        return future.result()
+        return self.call(*self._service(service), request)
 
     # Stepping --------------------------------------------------------------------------------
 
@@ -614,10 +536,6 @@ class CraneSim:
         self.launched.append(proc)
         return proc
 
-    def add_node(self, node: Node) -> None:
-        """Spin an in-process node (made with context=sim.context) with the kit."""
-        self.executor.add_node(node)
-
     def record(self, path: str | Path, *, topics: Sequence[str] = (), storage: str = 'mcap') -> Recording:
         """Record the run with ``crane-wind-sim record`` (a subprocess) from now; return its handle.
 
@@ -653,17 +571,17 @@ class CraneSim:
 
         timeout = max(self.options.timeout, 30.0)
         self.wait_for(ready, timeout=timeout, what=f'the recorder of {path} to be ready')
-        for name in list(self._publishers):  # and matched by the kit's publishers
+        for name in list(self.publishers):  # and matched by the kit's publishers
             if name in names:
                 self._matched.discard(name)
-                self._publisher(name, '', wait=True)
+                self.publisher(name, '', wait=True)
         # A subscription shows in the graph before its end has matched the publishers, and what
         # is published before that is lost to it: wait until the recorder has written a message
         # of the kit (the handshake topic) and, from a subprocess, of the node (its /diagnostics).
         from ..messages.typestore import jazzy_typestore
 
         mark = jazzy_typestore().types['std_msgs/msg/String'](data=f'recording {path}')
-        handshake = self._publisher(RECORD_MARK_TOPIC, 'std_msgs/msg/String', wait=True)
+        handshake = self.publisher(RECORD_MARK_TOPIC, 'std_msgs/msg/String', wait=True)
         needed = [RECORD_MARK_TOPIC] + (['/diagnostics'] if self.node is None else [])
         deadline = time.monotonic() + timeout
         while not all(recording.recorded().get(t, 0) > 0 for t in needed):
@@ -681,37 +599,24 @@ class CraneSim:
 
     def close(self) -> None:
         """Stop the recordings, the processes started and the simulator; free the context."""
-        import rclpy
-
-        if self._closed:
+        if self.closed:
             return
-        self._closed = True
         errors = []
-        for r in self._recordings:
-            if not r.stopped:
-                try:
-                    r.stop(timeout=5.0)
-                except (AssertionError, KitError) as exc:
-                    errors.append(str(exc))
-        for proc in reversed(self.launched):
-            proc.stop(signal.SIGINT, timeout=10.0)
-        self.executor.shutdown()
-        if self.node is not None:
-            self.node.destroy_node()
-        self.probe.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-        if self._tmp is not None:
-            self._tmp.cleanup()
+        try:
+            for r in self._recordings:
+                if not r.stopped:
+                    try:
+                        r.stop(timeout=5.0)
+                    except (AssertionError, KitError) as exc:
+                        errors.append(str(exc))
+            for proc in reversed(self.launched):
+                proc.stop(signal.SIGINT, timeout=10.0)
+        finally:
+            super().close()
+            if self._tmp is not None:
+                self._tmp.cleanup()
         if errors:
             raise KitError('; '.join(errors))
-
-    def __enter__(self) -> CraneSim:
-        """Return self."""
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        """Close."""
-        self.close()
 
 
 @contextlib.contextmanager
