@@ -250,10 +250,10 @@ def run_soak(
                     any(x.node_name == RECORDER for x in h.probe.get_subscriptions_info_by_topic(t)) for t in watched
                 )
 
-            h.until(recorded, timeout=60.0, what='the recorder on every topic')
-            h.until(lambda: all(pub.get_subscription_count() >= 2 for pub in pubs.values()),
+            h.wait_for(recorded, timeout=60.0, what='the recorder on every topic')
+            h.wait_for(lambda: all(pub.get_subscription_count() >= 2 for pub in pubs.values()),
                     what='the inputs matched by the node and the recorder')
-            h.until(lambda: PARAMS_KEY in _snapshot_custom(bag), timeout=30.0,
+            h.wait_for(lambda: PARAMS_KEY in _snapshot_custom(bag), timeout=30.0,
                     what="the node's parameters in the recording")
             start = time.monotonic()
             recorded = 0
@@ -269,7 +269,7 @@ def run_soak(
                     speed = max(0.0, float(wind.sample(t)[0, 0]))
                     pubs['wind_speed'].publish(interface.serialize(T['std_msgs/msg/Float64'](data=speed)))
                     pubs['joint_commands'].publish(interface.serialize(_joint_command(next_input, cycle_command(t))))
-                    h.until(lambda b=before: all(node.counts()[k].received > b[k] for k in INPUT_TOPICS),
+                    h.wait_for(lambda b=before: all(node.counts()[k].received > b[k] for k in INPUT_TOPICS),
                             what=f'the inputs of t = {t:.1f} s')
                     for k in INPUT_TOPICS:
                         sent[k] += 1
@@ -282,7 +282,7 @@ def run_soak(
                         return recorded >= n
 
                     waited = time.monotonic()
-                    h.until(caught_up, timeout=60.0, what='the recorder to catch up')
+                    h.wait_for(caught_up, timeout=60.0, what='the recorder to catch up')
                     wait_s += time.monotonic() - waited
                 response = h.call(Trigger, '/crane_wind_sim/step', Trigger.Request())
                 if not response.success or node.simulation.time_ns != now + call_ns:
@@ -306,7 +306,7 @@ def run_soak(
                 return all(got.get(t, 0) >= n for t, n in expected.items())
 
             try:
-                h.until(flushed, timeout=60.0 + duration_s / 30.0, what='the recorder to flush every message')
+                h.wait_for(flushed, timeout=60.0 + duration_s / 30.0, what='the recorder to flush every message')
             except AssertionError as err:
                 got = snapshot_counts(bag)
                 short = {t: (got.get(t, 0), n) for t, n in expected.items() if got.get(t, 0) < n}

@@ -20,6 +20,7 @@ import yaml
 from crane_wind_sim.messages import interface
 from crane_wind_sim.ros.launch import Launched, LaunchTimeout
 from crane_wind_sim.stamps import stamp
+from crane_wind_sim.testing import Received
 
 from ..ros.support import ROOT, Harness
 
@@ -72,22 +73,22 @@ def status(h: Harness, suffix: str) -> Any:
     return s
 
 
-def latest_statuses(raw: list[bytes]) -> dict[str, tuple[int, str, dict[str, str]]]:
+def latest_statuses(box: Received) -> dict[str, tuple[int, str, dict[str, str]]]:
     """Return the latest (level, message, values) of every status name received on /diagnostics."""
     out = {}
-    for data in raw:
-        for s in interface.deserialize(data, DIAGNOSTICS).status:
+    for msg in box.messages:
+        for s in msg.status:
             out[s.name] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
     return out
 
 
-def diagnostic_seen(raw: list[bytes], name: str, test: Callable[[int, str, dict[str, str]], bool]) -> Callable[[], bool]:
+def diagnostic_seen(box: Received, name: str, test: Callable[[int, str, dict[str, str]], bool]) -> Callable[[], bool]:
     """Return a condition: the last /diagnostics message received has a status name passing test."""
 
     def seen() -> bool:
-        if not raw:
+        if not box:
             return False
-        for s in interface.deserialize(raw[-1], DIAGNOSTICS).status:
+        for s in box.latest.status:
             if s.name == name:
                 return test(s.level, s.message, {kv.key: kv.value for kv in s.values})
         return False

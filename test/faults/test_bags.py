@@ -65,7 +65,7 @@ def test_full_disk_while_recording_is_reported_and_what_was_flushed_kept(tmp_pat
         try:
             with probing(ros_domain_id) as h:
                 pub = h.probe.create_publisher(String, '/big', RELIABLE)
-                h.until(lambda: pub.get_subscription_count() > 0, timeout=30.0, what='the recorder')
+                h.wait_for(lambda: pub.get_subscription_count() > 0, timeout=30.0, what='the recorder')
                 deadline = time.monotonic() + 60.0
                 while recorder.popen.poll() is None and time.monotonic() < deadline:
                     pub.publish(String(data=f'{sent:08d}' + 'x' * 2000))  # 2 kB: 1 MiB in about 500
@@ -123,18 +123,18 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
                 PoseStamped, POSE, lambda data, info: seen.append((info['received_timestamp'], data)),
                 RELIABLE, raw=True,
             )
-            h.until(lambda: sub.get_publisher_count() > 0, timeout=STARTUP_S, what='the node')
+            h.wait_for(lambda: sub.get_publisher_count() > 0, timeout=STARTUP_S, what='the node')
 
             def recording() -> bool:
                 return all(snapshot_counts(b).get(POSE, 0) > 0 for b in (bag_a, bag_b))
 
-            h.until(recording, timeout=STARTUP_S, what='both recorders recording the node')
-            h.until(lambda: len(seen) >= 300 and snapshot_counts(bag_a).get(POSE, 0) >= 300,
+            h.wait_for(recording, timeout=STARTUP_S, what='both recorders recording the node')
+            h.wait_for(lambda: len(seen) >= 300 and snapshot_counts(bag_a).get(POSE, 0) >= 300,
                     what='three seconds of poses at the bystander and flushed by A')
             killed_a = time.time_ns()  # the clock of the DDS receive times
             rec_a.popen.send_signal(sig)
             signalled_a = True
-            h.until(lambda n=len(seen) + 100: len(seen) >= n, what='a second of poses after recorder A')
+            h.wait_for(lambda n=len(seen) + 100: len(seen) >= n, what='a second of poses after recorder A')
             killed_node_ns = time.time_ns()  # the clock of the DDS receive times
             node.popen.send_signal(sig)
             code_node, err_node = node.wait(timeout=30.0)
@@ -148,7 +148,7 @@ def test_recorder_and_node_stopped_mid_run(tmp_path: Path, ros_domain_id: int, s
                 last = now
                 return done and time.monotonic() - killed_node > 3 * FLUSH_S
 
-            h.until(settled, what="recorder B's last flush after the node's end")
+            h.wait_for(settled, what="recorder B's last flush after the node's end")
     finally:
         # After its SIGTERM A finishes its bag by itself, however long a busy machine makes that.
         code_a, err_a = rec_a.wait() if signalled_a else rec_a.stop(signal.SIGINT)

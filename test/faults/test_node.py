@@ -53,17 +53,17 @@ OUTPUT_NAMES = [interface.resolve(t.name) for t in interface.OUTPUTS.values()]
 
 def wait_outputs(h: Any, count: int) -> None:
     """Spin until every output topic has count messages."""
-    h.until(lambda: all(len(h.received[t]) >= count for t in OUTPUT_NAMES), what=f'{count} messages on every output')
+    h.wait_for(lambda: all(len(h.received[t]) >= count for t in OUTPUT_NAMES), what=f'{count} messages on every output')
 
 
 def outputs_finite(h: Any) -> bool:
     """Return whether every number received on the outputs is finite."""
-    return all(all_finite(h.received[interface.resolve(t.name)], t.msgtype) for t in interface.OUTPUTS.values())
+    return all(all_finite(h.received[interface.resolve(t.name)]) for t in interface.OUTPUTS.values())
 
 
 def load_wind(h: Any) -> tuple[float, float, float]:
     """Return the last load/wind received."""
-    v = h.messages('/load/wind', 'geometry_msgs/msg/Vector3Stamped')[-1].vector
+    v = h.received['/load/wind'].messages[-1].vector
     return (v.x, v.y, v.z)
 
 
@@ -138,7 +138,7 @@ def test_negative_wind_components_are_a_wind_towards_minus_x(ros_domain_id: int)
         step(h)
         wait_outputs(h, 1)
         assert load_wind(h) == (-12.0, -5.0, 0.0)
-        force = h.messages('/load/wind_force', 'geometry_msgs/msg/WrenchStamped')[-1].wrench.force
+        force = h.received['/load/wind_force'].messages[-1].wrench.force
         assert force.x < 0.0 and force.y < 0.0
         assert h.node.counts()['wind_velocity'].bad == 0
 
@@ -155,9 +155,9 @@ def test_out_of_order_stamps_apply_in_arrival_order(ros_domain_id: int) -> None:
         send(h, 'wind_velocity', wind_velocity(7.0, 0.0, 0.0, stamp=10**15))  # far in the future
         step(h)
         wait_outputs(h, 2)
-        winds = [m.vector.x for m in h.messages('/load/wind', 'geometry_msgs/msg/Vector3Stamped')]
+        winds = [m.vector.x for m in h.received['/load/wind'].messages]
         assert winds == [4.0, 7.0]
-        joints = h.messages('/joint_states', 'sensor_msgs/msg/JointState')
+        joints = h.received['/joint_states'].messages
         assert joints[-1].velocity[0] < 0.0  # slewing at the later-arrived -0.1 rad/s
         assert [stamp_ns(m) for m in joints] == [DT_NS, 2 * DT_NS]  # outputs in sim time all the same
         assert h.node.counts()['wind_velocity'].bad == 0
@@ -175,10 +175,10 @@ def test_anemometer_silence_goes_stale_and_recovers(ros_domain_id: int, policy: 
         diagnostics = h.listen('/diagnostics', DIAGNOSTICS)
         send(h, 'wind_speed', wind_speed(8.0))
         step(h)
-        h.until(diagnostic_seen(diagnostics, WIND, lambda lv, msg, _: lv == Level.OK and msg == 'OK, 8 m/s'),
+        h.wait_for(diagnostic_seen(diagnostics, WIND, lambda lv, msg, _: lv == Level.OK and msg == 'OK, 8 m/s'),
                 what='wind OK on /diagnostics')
         step(h, 6)  # t = 0.07 s: the reading of t = 0 is 0.07 s old
-        h.until(diagnostic_seen(diagnostics, WIND,
+        h.wait_for(diagnostic_seen(diagnostics, WIND,
                                 lambda lv, msg, v: lv == Level.STALE and msg == 'STALE: last message 0.07 s ago'
                                 and v['stale'] == 'true'),
                 what='wind STALE on /diagnostics')
@@ -187,14 +187,14 @@ def test_anemometer_silence_goes_stale_and_recovers(ros_domain_id: int, policy: 
         assert limits[0] == Level.STALE
         assert limits[1].startswith('no fresh wind measurement (last: ')
         wait_outputs(h, 7)
-        winds = [m.vector.x for m in h.messages('/load/wind', 'geometry_msgs/msg/Vector3Stamped')]
+        winds = [m.vector.x for m in h.received['/load/wind'].messages]
         # Stale from t = 0.06 s on (age > 0.05 s): the tick ending at 0.07 s is the first under the policy.
         assert winds[:6] == [8.0] * 6
         assert winds[6] == (8.0 if policy == 'hold' else 0.0)
 
         send(h, 'wind_speed', wind_speed(5.0))
         step(h)
-        h.until(diagnostic_seen(diagnostics, WIND, lambda lv, msg, _: lv == Level.OK and msg == 'OK, 5 m/s'),
+        h.wait_for(diagnostic_seen(diagnostics, WIND, lambda lv, msg, _: lv == Level.OK and msg == 'OK, 5 m/s'),
                 what='wind OK again on /diagnostics')
         wait_outputs(h, 8)
         assert load_wind(h) == (5.0, 0.0, 0.0)
@@ -217,7 +217,7 @@ def test_queue_overflow_drops_the_oldest_and_counts_them(ros_domain_id: int, mon
             pub.publish(interface.serialize(joint_command(['slew'], velocity=[v])))
             while time.perf_counter() < start + (k + 1) * 1e-4:  # 10 kHz
                 pass
-        h.until(lambda: h.node.counts()['joint_commands'].received == sent, what='every command')
+        h.wait_for(lambda: h.node.counts()['joint_commands'].received == sent, what='every command')
         counts = h.node.counts()['joint_commands']
         assert counts.dropped == sent - 50
         (response,) = step(h)
@@ -236,7 +236,7 @@ def test_wind_velocity_flood_at_10khz_leaves_the_node_running(ros_domain_id: int
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped')
             wind = h.listen('/load/wind', 'geometry_msgs/msg/Vector3Stamped')
             diagnostics = h.listen('/diagnostics', DIAGNOSTICS)
-            h.until(lambda: len(pose) > 5, timeout=STARTUP_S, what='the node ticking')
+            h.wait_for(lambda: len(pose) > 5, timeout=STARTUP_S, what='the node ticking')
             pub = h.publisher(TOPIC['wind_velocity'], 'geometry_msgs/msg/Vector3Stamped', BEST_EFFORT)
             payloads = [interface.serialize(m) for m in (
                 wind_velocity(6.0, 0.0, 0.0), wind_velocity(math.nan, 0.0, 0.0), wind_velocity(1e6, 0.0, 0.0),
@@ -256,20 +256,20 @@ def test_wind_velocity_flood_at_10khz_leaves_the_node_running(ros_domain_id: int
             def reported() -> bool:
                 w = latest_statuses(diagnostics).get(WIND, (0, '', {}))[2]
                 return int(w.get('wind/velocity bad', 0)) > 0
-            h.until(reported, what='the bad wind vectors on /diagnostics')
-            h.until(lambda: len(pose) > before + 30, what='ticks after the flood')
+            h.wait_for(reported, what='the bad wind vectors on /diagnostics')
+            h.wait_for(lambda: len(pose) > before + 30, what='ticks after the flood')
             level, message, values = latest_statuses(diagnostics)[WIND]
             assert int(values['wind/velocity received']) > 0
             assert any(text in values['wind/velocity last error'] for text in ('not finite', 'absurd', "frame 'map'"))
-            assert all_finite(pose, 'geometry_msgs/msg/PoseStamped')
-            assert all_finite(wind, 'geometry_msgs/msg/Vector3Stamped')
+            assert all_finite(pose)
+            assert all_finite(wind)
 
             def applied() -> bool:  # a good reading after the flood is in force at once (best effort: resent)
                 pub.publish(after)
                 h.spin(0.01)
-                return interface.deserialize(wind[-1], 'geometry_msgs/msg/Vector3Stamped').vector.x == 3.0
+                return wind.messages[-1].vector.x == 3.0
 
-            h.until(applied, what='a good reading after the flood in force')
+            h.wait_for(applied, what='a good reading after the flood in force')
             assert latest_statuses(diagnostics)[INTEGRATOR][0] in (Level.OK, Level.WARN)  # WARN: overruns on 2 cores
     finally:
         code, err = node.stop()
@@ -312,7 +312,7 @@ def test_divergence_halts_on_the_last_good_state_until_reset(ros_domain_id: int)
         (again,) = step(h)
         assert not again.success and again.message == failed.message
         assert node.simulation.time_ns == held
-        h.until(diagnostic_seen(diagnostics, INTEGRATOR,
+        h.wait_for(diagnostic_seen(diagnostics, INTEGRATOR,
                                 lambda lv, msg, v: lv == Level.ERROR and msg.startswith('diverged: energy blow-up')
                                 and msg.endswith('holding the last good state') and v['failed ticks'] == '1'),
                 what='ERROR on /diagnostics')
@@ -322,7 +322,7 @@ def test_divergence_halts_on_the_last_good_state_until_reset(ros_domain_id: int)
         assert len(odom) == good_ticks
         assert outputs_finite(h)
         bound = kinetic_energy_bound(node.simulation.params, max_wind=ABSURD_WIND, min_tip_height=MIN_TIP_HEIGHT)
-        for m in h.messages('/load/odom', 'nav_msgs/msg/Odometry'):
+        for m in h.received['/load/odom'].messages:
             v = m.twist.twist.linear
             assert 0.5 * 1200.0 * (v.x**2 + v.y**2 + v.z**2) < bound
 
@@ -330,9 +330,9 @@ def test_divergence_halts_on_the_last_good_state_until_reset(ros_domain_id: int)
         node.set_parameters([Parameter('integrator.rtol', value=1e-8), Parameter('integrator.atol', value=1e-10)])
         assert all(r.success for r in step(h, 2))
         assert node.simulation.time_ns == 2 * DT_NS
-        h.until(diagnostic_seen(diagnostics, INTEGRATOR, lambda lv, msg, _: lv == Level.OK), what='OK after the reset')
+        h.wait_for(diagnostic_seen(diagnostics, INTEGRATOR, lambda lv, msg, _: lv == Level.OK), what='OK after the reset')
         wait_outputs(h, good_ticks + 2)
-        assert [stamp_ns(m) for m in h.messages('/load/pose', 'geometry_msgs/msg/PoseStamped')[-2:]] == [DT_NS, 2 * DT_NS]
+        assert [stamp_ns(m) for m in h.received['/load/pose'].messages[-2:]] == [DT_NS, 2 * DT_NS]
 
 
 def test_non_finite_state_halts_and_names_it(ros_domain_id: int, monkeypatch: pytest.MonkeyPatch) -> None:

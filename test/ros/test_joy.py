@@ -34,13 +34,13 @@ def test_a_held_joystick_commands_the_joints_and_a_bad_one_is_named(ros_domain_i
         def send(msg: object) -> None:
             before = counts()['joy'].received
             h.publish('/joy', msg, BEST_EFFORT)
-            h.until(lambda: counts()['joy'].received > before, what='the node to receive joy')
+            h.wait_for(lambda: counts()['joy'].received > before, what='the node to receive joy')
 
         send(_joy([0.5, 0.0, 0.0, -1.0], [0, 0, 0, 0, 1]))
         step(h, 2)
         velocity = dict(zip(JOINT_NAMES, h.node.simulation.applied().velocity))
         assert (velocity['slew'], velocity['winch']) == (0.15, 0.3)
-        h.until(lambda: any(m.velocity[0] == 0.15 for m in h.messages(applied, 'sensor_msgs/msg/JointState')),
+        h.wait_for(lambda: any(m.velocity[0] == 0.15 for m in h.received[applied].messages),
                 what='the joystick command under ~/applied/joint_commands')
         send(_joy([0.5, 0.0, 0.0, -1.0], [0, 0, 0, 0, 0]))
         step(h, 1)

@@ -64,7 +64,7 @@ def listen_outputs(h: Harness) -> None:
 
 def wait_outputs(h: Harness, count: int) -> None:
     """Spin until every output topic has count messages."""
-    h.until(
+    h.wait_for(
         lambda: all(len(b) >= count for b in h.received.values()),
         what=f'{count} messages on every output',
     )
@@ -72,7 +72,7 @@ def wait_outputs(h: Harness, count: int) -> None:
 
 def outputs_finite(h: Harness) -> bool:
     """Return whether every number received on the outputs is finite."""
-    return all(all_finite(h.received[interface.resolve(t.name)], t.msgtype) for t in interface.OUTPUTS.values())
+    return all(all_finite(h.received[interface.resolve(t.name)]) for t in interface.OUTPUTS.values())
 
 
 def status(h: Harness, suffix: str):
@@ -113,7 +113,7 @@ def test_parameters_are_declared_from_the_table(ros_domain_id: int) -> None:
 def test_bad_parameters_at_start_are_refused(ros_domain_id: int, params: dict[str, Any], match: str) -> None:
     """Unknown names and invalid values stop the node at construction with the name in the error."""
     with probing(ros_domain_id) as h, pytest.raises(ParameterError, match=match):
-        CraneSimNode(context=h.ctx, parameter_overrides=overrides(params))
+        CraneSimNode(context=h.context, parameter_overrides=overrides(params))
 
 
 def test_runtime_changes_are_validated_and_apply_at_the_next_tick(ros_domain_id: int) -> None:
@@ -152,9 +152,9 @@ def test_runtime_change_over_the_parameter_service(ros_domain_id: int) -> None:
 
     with running(LOCKSTEP, ros_domain_id) as h:
         client = AsyncParameterClient(h.probe, '/crane_wind_sim')
-        h.until(client.services_are_ready, what='parameter services')
+        h.wait_for(client.services_are_ready, what='parameter services')
         future = client.set_parameters([Parameter('joints.luff.max', value=-1.0)])
-        h.until(future.done, what='set_parameters')
+        h.wait_for(future.done, what='set_parameters')
         (result,) = future.result().results
         assert not result.successful
         assert 'joints.luff.min = 0.0 is greater than joints.luff.max = -1.0' in result.reason
@@ -203,7 +203,7 @@ def test_lockstep_matches_offline_exactly(ros_domain_id: int) -> None:
             got = h.received[interface.resolve(t.name)]
             assert len(got) == ticks
             for k in range(ticks):
-                assert got[k] == expected[k][key], f'{key} differs at tick {k}'
+                assert got.raw[k] == expected[k][key], f'{key} differs at tick {k}'
         assert h.node.counts()['commands'].clamped == 3
 
 
@@ -215,9 +215,9 @@ def test_wind_step_changes_the_force_at_the_next_tick(ros_domain_id: int) -> Non
         send(h, 'wind_speed', wind_speed(12.0))
         step(h)
         wait_outputs(h, 4)
-        forces = h.messages('/load/wind_force', 'geometry_msgs/msg/WrenchStamped')
-        areas = h.messages('/load/effective_area', 'std_msgs/msg/Float64')
-        winds = h.messages('/load/wind', 'geometry_msgs/msg/Vector3Stamped')
+        forces = h.received['/load/wind_force'].messages
+        areas = h.received['/load/effective_area'].messages
+        winds = h.received['/load/wind'].messages
         assert [f.wrench.force.x for f in forces[:3]] == [0.0, 0.0, 0.0]
         assert (winds[3].vector.x, winds[3].vector.y) == (12.0, 0.0)
         p = config.to_sim_params({})
@@ -235,7 +235,7 @@ def test_steps_per_call_and_clock(ros_domain_id: int) -> None:
         (response,) = step(h)
         assert response.success
         assert response.message == 't = 0.050000000 s'
-        h.until(lambda: any(interface.deserialize(b, 'rosgraph_msgs/msg/Clock').clock.nanosec == 5 * DT_NS for b in clock),
+        h.wait_for(lambda: any(m.clock.nanosec == 5 * DT_NS for m in clock.messages),
                 what='/clock at 0.05 s')
         assert h.node.simulation.time_ns == 5 * DT_NS
 
@@ -244,7 +244,7 @@ def test_services_pause_reset_and_refuse_step_outside_lockstep(ros_domain_id: in
     """~/pause stops and resumes the timer loop, ~/reset returns to t = 0, ~/step needs lockstep."""
     with running({'real_time_factor': 5.0}, ros_domain_id) as h:
         node = h.node
-        h.until(lambda: node.ticks >= 5, what='ticks')
+        h.wait_for(lambda: node.ticks >= 5, what='ticks')
         refused = h.call(Trigger, '/crane_wind_sim/step', Trigger.Request())
         assert not refused.success
         assert 'lockstep' in refused.message
@@ -260,7 +260,7 @@ def test_services_pause_reset_and_refuse_step_outside_lockstep(ros_domain_id: in
         assert reset.success
         assert node.simulation.time_ns == 0
         h.call(SetBool, '/crane_wind_sim/pause', SetBool.Request(data=False))
-        h.until(lambda: node.simulation.time_ns > 0, what='ticks after resuming')
+        h.wait_for(lambda: node.simulation.time_ns > 0, what='ticks after resuming')
 
 
 def test_as_fast_as_possible_outruns_real_time(ros_domain_id: int) -> None:
@@ -271,7 +271,7 @@ def test_as_fast_as_possible_outruns_real_time(ros_domain_id: int) -> None:
         node = h.node  # its loop runs from the start: measure from a mark, not from t = 0
         node.diagnostic_statuses()
         start, sim0 = time.monotonic(), node.simulation.time_ns
-        h.until(lambda: node.simulation.time_ns >= sim0 + 2_000_000_000, timeout=20.0, what='2 s of sim time')
+        h.wait_for(lambda: node.simulation.time_ns >= sim0 + 2_000_000_000, timeout=20.0, what='2 s of sim time')
         wall = time.monotonic() - start
         values = dict(status(h, 'integrator').values)
         assert values['mode'] == 'as fast as possible'
@@ -291,7 +291,7 @@ def test_inputs_wait_at_most_about_a_period_for_their_tick(ros_domain_id: int) -
         for i in range(20):
             send(h, 'wind_speed', wind_speed(3.0 + i % 2))
             time.sleep(0.0037 * (i % 5))  # arrive at varying phases of the tick
-        h.until(lambda: len(node._queue) == 0, what='the inputs to be applied')
+        h.wait_for(lambda: len(node._queue) == 0, what='the inputs to be applied')
         values = dict(status(h, 'integrator').values)
         p50, p99 = float(values['input wait p50 (ms)']), float(values['input wait p99 (ms)'])
         assert 0.0 <= p50 <= 10.0 and p50 <= p99, values
@@ -303,7 +303,7 @@ def test_a_fault_in_the_loop_is_reported_and_the_loop_goes_on(ros_domain_id: int
     fault is gone ticks go on and the status is OK again."""
     with running({'real_time_factor': 1.0}, ros_domain_id) as h:
         node = h.node
-        h.until(lambda: node.ticks >= 2, what='ticks')
+        h.wait_for(lambda: node.ticks >= 2, what='ticks')
         tick = node._tick
         broken = [True]
 
@@ -313,14 +313,14 @@ def test_a_fault_in_the_loop_is_reported_and_the_loop_goes_on(ros_domain_id: int
             return tick()
 
         node._tick = faulty
-        h.until(lambda: node._failed >= 2, what='failed ticks')  # called again after the pause
+        h.wait_for(lambda: node._failed >= 2, what='failed ticks')  # called again after the pause
         s = status(h, 'integrator')
         assert s.level == Level.ERROR
         assert s.message == 'internal error in the loop: RuntimeError: a bug in a tick; holding the last good state'
         assert node._loop.running
         before = node.ticks
         broken[0] = False
-        h.until(lambda: node.ticks >= before + 3, what='ticks after the fault')
+        h.wait_for(lambda: node.ticks >= before + 3, what='ticks after the fault')
         s = status(h, 'integrator')  # WARN at most: the faults' pauses cost ticks (overruns)
         assert s.level != Level.ERROR and 'internal error' not in s.message, s.message
 
@@ -329,10 +329,10 @@ def test_real_time_factor_change_applies_to_the_loop(ros_domain_id: int) -> None
     """Setting real_time_factor at run time changes the tick period at the next tick."""
     with running({'real_time_factor': 1.0}, ros_domain_id) as h:
         node = h.node
-        h.until(lambda: node.ticks >= 2, what='ticks')
+        h.wait_for(lambda: node.ticks >= 2, what='ticks')
         (result,) = node.set_parameters([Parameter('real_time_factor', value=4.0)])
         assert result.successful
-        h.until(lambda: node.schedule.period_ns == 2_500_000, what='the tick period to follow')
+        h.wait_for(lambda: node.schedule.period_ns == 2_500_000, what='the tick period to follow')
 
 
 # Bad inputs -----------------------------------------------------------------------------
@@ -389,7 +389,7 @@ def test_bad_input_on_every_topic_is_counted_and_named(ros_domain_id: int) -> No
         ticks += 1
         # Bytes that are no message at all.
         h.publish_raw(TOPIC['wind_speed'], 'std_msgs/msg/Float64', b'\x00\x01\x00\x00\x07')
-        h.until(lambda: h.node.counts()['wind_speed'].bad == len(BAD['wind_speed']) + 1, what='the malformed message')
+        h.wait_for(lambda: h.node.counts()['wind_speed'].bad == len(BAD['wind_speed']) + 1, what='the malformed message')
         assert 'malformed std_msgs/msg/Float64' in h.node.counts()['wind_speed'].last_error
         step(h)
         ticks += 1
@@ -460,7 +460,7 @@ def test_further_anemometers_are_fused_by_the_strongest_fresh_reading(ros_domain
         node = h.node
         assert status(h, 'wind input wind').level == Level.OK  # optional while anemometers are in use
         h.publish('/wind/mast', wind_velocity(0.0, 8.0, 0.0))
-        h.until(lambda: node.counts()['anemometer:0'].received == 1, what='the mast reading')
+        h.wait_for(lambda: node.counts()['anemometer:0'].received == 1, what='the mast reading')
         send(h, 'wind_speed', wind_speed(5.0))
         step(h)
         assert node.simulation.snapshot().wind == (0.0, 8.0, 0.0)
@@ -471,7 +471,7 @@ def test_further_anemometers_are_fused_by_the_strongest_fresh_reading(ros_domain
         assert node.simulation.snapshot().wind == (6.0, 0.0, 0.0)
         assert 'm/s: normal work' in status(h, 'wind limits').message  # the 3 s gust, 6 to 8 m/s
         h.publish('/wind/mast', wind_velocity(0.0, 1e6, 0.0))
-        h.until(lambda: node.counts()['anemometer:0'].received == 2, what='the absurd mast reading')
+        h.wait_for(lambda: node.counts()['anemometer:0'].received == 2, what='the absurd mast reading')
         step(h)
         assert 'absurd' in node.counts()['anemometer:0'].last_error
         assert 'bad on wind/mast' in status(h, 'wind input wind/mast').message
@@ -482,8 +482,8 @@ def test_markers_are_sent_at_their_sim_time_rate(ros_domain_id: int) -> None:
     with running({**LOCKSTEP, 'markers.rate_hz': 25.0}, ros_domain_id) as h:
         box = h.listen('/crane_wind_sim/markers', 'visualization_msgs/msg/MarkerArray')
         step(h, 10)
-        h.until(lambda: len(box) >= 3, what='three marker arrays')
-        arrays = h.messages('/crane_wind_sim/markers', 'visualization_msgs/msg/MarkerArray')
+        h.wait_for(lambda: len(box) >= 3, what='three marker arrays')
+        arrays = h.received['/crane_wind_sim/markers'].messages
         stamps = [a.markers[0].header.stamp.nanosec for a in arrays]
         assert stamps == [10_000_000, 40_000_000, 80_000_000]
         step(h)  # t = 0.11 s: still in the period of 0.08 s
@@ -531,13 +531,13 @@ def test_applied_inputs_are_sent_where_they_change_and_replay_exactly(ros_domain
         (ok,) = h.node.set_parameters([Parameter('air.density', value=1.4)])
         assert ok.successful
         step(h, 25)  # ticks 5-29: the velocity commands time out after 0.12 s, the wind after 0.17 s
-        h.until(lambda: len(h.received[applied['joint_commands'][0]]) >= 4, what='four applied joint messages')
+        h.wait_for(lambda: len(h.received[applied['joint_commands'][0]]) >= 4, what='four applied joint messages')
         pose = h.received[interface.resolve(interface.OUTPUTS['pose'].name)]
-        h.until(lambda: len(pose) >= 30, what='30 poses')
+        h.wait_for(lambda: len(pose) >= 30, what='30 poses')
 
         def stamped(key: str) -> list[tuple[int, Any]]:
             topic, msgtype = applied[key]
-            msgs = h.messages(topic, msgtype)
+            msgs = h.received[topic].messages
             return [(stamp_ns(m.stamp if key == 'parameters' else m.header.stamp), m) for m in msgs]
 
         joints = stamped('joint_commands')
@@ -560,7 +560,7 @@ def test_applied_inputs_are_sent_where_they_change_and_replay_exactly(ros_domain
             for topic, msgtype in topics:
                 writer.add_topic(topic, msgtype)
             for topic, _ in topics:
-                for i, data in enumerate(h.received[topic]):
+                for i, data in enumerate(h.received[topic].raw):
                     writer.write_raw(topic, i, data)
     report = validate(bag)
     assert report.time_base == 'applied'
@@ -603,8 +603,8 @@ def test_reset_drops_the_applied_history_a_late_recorder_would_get(ros_domain_id
         assert h.call(Trigger, '/crane_wind_sim/reset', Trigger.Request()).success
         step(h, 1)  # the new run's first tick
         late = h.listen(topic, interface.APPLIED['joint_commands'].msgtype, latched)
-        h.until(lambda: len(late) >= 1, what='the new run on a late subscriber')
+        h.wait_for(lambda: len(late) >= 1, what='the new run on a late subscriber')
         for _ in range(20):
             h.spin(0.01)
-        msgs = [interface.deserialize(b, 'sensor_msgs/msg/JointState') for b in late]
+        msgs = late.messages
         assert [(m.header.stamp.sec, m.header.stamp.nanosec, list(m.velocity)) for m in msgs] == [(0, 0, [0.0] * 4)]

@@ -13,6 +13,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from crane_wind_sim.messages import interface
 from crane_wind_sim.stamps import stamp_ns
+from crane_wind_sim.testing import Received
 
 from .support import BEST_EFFORT, Process, all_finite, probing, ros_args, run_to_exit
 
@@ -25,11 +26,11 @@ STARTUP_S = 60.0
 # Every test here runs the colcon-installed executable, as `ros2 run crane_wind_sim crane_sim` does.
 pytestmark = pytest.mark.usefixtures('installed_node')
 
-def statuses(raw: list[bytes]) -> dict[str, tuple[int, str, dict[str, str]]]:
+def statuses(box: Received) -> dict[str, tuple[int, str, dict[str, str]]]:
     """Return the latest (level, message, values) of every status name received on /diagnostics."""
     out = {}
-    for data in raw:
-        for s in interface.deserialize(data, DIAGNOSTICS).status:
+    for msg in box.messages:
+        for s in msg.status:
             out[s.name] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
     return out
 
@@ -49,11 +50,11 @@ def test_executable_publishes_in_sim_time_and_stops_cleanly(ros_domain_id: int, 
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped')
             clock = h.listen('/clock', 'rosgraph_msgs/msg/Clock', BEST_EFFORT)
             diagnostics = h.listen('/diagnostics', DIAGNOSTICS)
-            h.until(lambda: len(pose) >= 20 and len(clock) >= 20 and diagnostics, timeout=STARTUP_S, what='outputs')
-            stamps = [stamp_ns(m.header.stamp) for m in h.messages('/load/pose', 'geometry_msgs/msg/PoseStamped')]
+            h.wait_for(lambda: len(pose) >= 20 and len(clock) >= 20 and diagnostics, timeout=STARTUP_S, what='outputs')
+            stamps = [stamp_ns(m.header.stamp) for m in h.received['/load/pose'].messages]
             assert all(s % 10_000_000 == 0 for s in stamps)
             assert stamps == sorted(stamps)
-            ticks = [stamp_ns(m.clock) for m in h.messages('/clock', 'rosgraph_msgs/msg/Clock')]
+            ticks = [stamp_ns(m.clock) for m in h.received['/clock'].messages]
             assert set(stamps) & set(ticks)
             got = statuses(diagnostics)
             assert 'crane_wind_sim: integrator' in got
@@ -129,7 +130,7 @@ def test_flood_of_good_and_bad_input_leaves_the_node_running(ros_domain_id: int)
                 for t in interface.OUTPUTS.values()
             }
             diagnostics = h.listen('/diagnostics', DIAGNOSTICS)
-            h.until(lambda: all(outputs.values()), timeout=STARTUP_S, what='every output')
+            h.wait_for(lambda: all(outputs.values()), timeout=STARTUP_S, what='every output')
             topics = [
                 ('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT,
                  [speed(8.0), speed(math.nan), speed(-1.0), speed(1e6), speed(math.inf)]),
@@ -162,9 +163,9 @@ def test_flood_of_good_and_bad_input_leaves_the_node_running(ros_domain_id: int)
                     and int(c.get('~/commands clamped', 0)) > 0
                 )
 
-            h.until(reported, what='diagnostics reporting the bad messages')
+            h.wait_for(reported, what='diagnostics reporting the bad messages')
             before = len(outputs['load/pose'])
-            h.until(lambda: len(outputs['load/pose']) > before + 20, what='ticks after the flood')
+            h.wait_for(lambda: len(outputs['load/pose']) > before + 20, what='ticks after the flood')
             got = statuses(diagnostics)
             w = got['crane_wind_sim: wind input wind'][2]
             assert 'wind/speed' in w['wind/speed last error'] or 'wind speed' in w['wind/speed last error']
@@ -172,7 +173,7 @@ def test_flood_of_good_and_bad_input_leaves_the_node_running(ros_domain_id: int)
             assert 'joint' in c['joint_commands last error']
             assert '~/commands' in c['~/commands last error']
             for t in interface.OUTPUTS.values():
-                assert all_finite(outputs[t.name], t.msgtype), f'non-finite number on {t.name}'
+                assert all_finite(outputs[t.name]), f'non-finite number on {t.name}'
     finally:
         code, _, err = node.stop()
     assert code == 0, err

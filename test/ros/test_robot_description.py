@@ -49,10 +49,10 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)
-            h.until(lambda: len(pose) >= 5, timeout=STARTUP_S, what='the node to tick')
+            h.wait_for(lambda: len(pose) >= 5, timeout=STARTUP_S, what='the node to tick')
             described = h.listen('/robot_description', 'std_msgs/msg/String', LATCHED)
-            h.until(lambda: len(described) >= 1, what='the latched URDF')
-            first = interface.deserialize(described[0], 'std_msgs/msg/String').data
+            h.wait_for(lambda: len(described) >= 1, what='the latched URDF')
+            first = described.messages[0].data
             assert limits(first)['luff'] == (0.0, 1.4)
             assert 'crane/turret' in first
 
@@ -63,12 +63,11 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
                 header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
                 name=list(JOINT_NAMES), position=np.full(4, math.nan), velocity=np.array([0.3, 0.2, 0.05, 0.3]),
                 effort=np.zeros(0)))
-            h.until(lambda: len(states) >= 60 and len(tips) >= 60, what='60 ticks of joint states and tips')
+            h.wait_for(lambda: len(states) >= 60 and len(tips) >= 60, what='60 ticks of joint states and tips')
             robot = URDF.from_xml_string(first.encode())
-            joints = {_stamp(m): dict(zip(m.name, m.position)) for m in h.messages('/joint_states',
-                                                                                  'sensor_msgs/msg/JointState')}
+            joints = {_stamp(m): dict(zip(m.name, m.position)) for m in states.messages}
             compared = 0
-            for tip in h.messages('/crane/boom_tip', 'geometry_msgs/msg/PointStamped'):
+            for tip in h.received['/crane/boom_tip'].messages:
                 q = joints.get(_stamp(tip))
                 if q is None:
                     continue
@@ -87,9 +86,9 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
                 stderr=subprocess.PIPE, text=True,
             )
             try:
-                h.until(lambda: h.probe.count_subscribers('/tf') > 0, timeout=30.0, what='the recorder on /tf')
+                h.wait_for(lambda: h.probe.count_subscribers('/tf') > 0, timeout=30.0, what='the recorder on /tf')
                 seen = len(pose)
-                h.until(lambda: len(pose) >= seen + 50, what='0.5 s of recording')
+                h.wait_for(lambda: len(pose) >= seen + 50, what='0.5 s of recording')
                 recorder.send_signal(signal.SIGINT)
                 _, err = recorder.communicate(timeout=20.0)
             finally:
@@ -105,15 +104,15 @@ def test_the_urdf_is_latched_sent_again_on_a_limit_change_and_tf_can_leave_the_c
             request = SetParameters.Request(parameters=[Parameter('joints.luff.max', value=1.2).to_parameter_msg()])
             response = h.call(SetParameters, '/crane_wind_sim/set_parameters', request)
             assert all(r.successful for r in response.results), response
-            h.until(lambda: len(described) >= 2, what='the URDF after the change')
-            second = interface.deserialize(described[-1], 'std_msgs/msg/String').data
+            h.wait_for(lambda: len(described) >= 2, what='the URDF after the change')
+            second = described.messages[-1].data
             assert limits(second)['luff'] == (0.0, 1.2)
             assert limits(second)['boom_tip_level'] == (-1.2, -0.0)
 
             request = SetParameters.Request(parameters=[Parameter('wind.timeout', value=2.0).to_parameter_msg()])
             assert all(r.successful for r in h.call(SetParameters, '/crane_wind_sim/set_parameters', request).results)
             n = len(pose)
-            h.until(lambda: len(pose) >= n + 20, what='ticks after a change that is not kinematic')
+            h.wait_for(lambda: len(pose) >= n + 20, what='ticks after a change that is not kinematic')
             assert len(described) == 2
     finally:
         code, _, err = node.stop()

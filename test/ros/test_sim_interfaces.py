@@ -147,8 +147,8 @@ def test_without_the_built_packages_the_node_says_so_once_each(ros_domain_id: in
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=60.0)
-            h.until(lambda: len(pose) >= 10, timeout=60.0, what='the node to tick')
-            h.until(lambda: h.probe.count_subscribers('/crane_wind_sim/joint_trajectory') > 0,
+            h.wait_for(lambda: len(pose) >= 10, timeout=60.0, what='the node to tick')
+            h.wait_for(lambda: h.probe.count_subscribers('/crane_wind_sim/joint_trajectory') > 0,
                     what='the ~/joint_trajectory subscription')
             services = [n for n, _ in h.probe.get_service_names_and_types()]
             assert not [n for n in services if n.endswith('simulation_state') or 'follow_joint_trajectory' in n]

@@ -48,7 +48,7 @@ def _run_and_record(tmp_path: Path, domain_id: int, env: dict[str, str], params:
     try:
         with probing(domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)
-            h.until(lambda: len(pose) >= 5, timeout=STARTUP_S, what='the node to tick')
+            h.wait_for(lambda: len(pose) >= 5, timeout=STARTUP_S, what='the node to tick')
             h.publish('/joint_commands', T['sensor_msgs/msg/JointState'](
                 header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id=''),
                 name=['slew'], position=np.array([math.nan]), velocity=np.array([0.3]), effort=np.zeros(0),
@@ -56,9 +56,9 @@ def _run_and_record(tmp_path: Path, domain_id: int, env: dict[str, str], params:
             h.publish('/wind/speed', T['std_msgs/msg/Float64'](data=12.0))
             # Started after the node's first tick: /tf_static reaches it only by transient local.
             recorder = _record(bag, env)
-            h.until(lambda: all(h.probe.count_subscribers(t) for t in RECORDED), timeout=30.0, what='the recorder')
+            h.wait_for(lambda: all(h.probe.count_subscribers(t) for t in RECORDED), timeout=30.0, what='the recorder')
             seen = len(pose)
-            h.until(lambda: len(pose) >= seen + 150, timeout=30.0, what='1.5 s of recording')
+            h.wait_for(lambda: len(pose) >= seen + 150, timeout=30.0, what='1.5 s of recording')
         recorder.send_signal(signal.SIGINT)
         _, err = recorder.communicate(timeout=20.0)
         assert recorder.returncode == 0, err
@@ -128,7 +128,7 @@ def test_without_tf2_msgs_the_node_says_so_once_and_publishes_no_tf(ros_domain_i
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)
-            h.until(lambda: len(pose) >= 20, timeout=STARTUP_S, what='outputs')
+            h.wait_for(lambda: len(pose) >= 20, timeout=STARTUP_S, what='outputs')
             assert h.probe.count_publishers('/tf') == 0
             assert h.probe.count_publishers('/tf_static') == 0
     finally:
@@ -144,7 +144,7 @@ def test_publish_tf_false_turns_tf_off(ros_domain_id: int, msgs_env: dict[str, s
     try:
         with probing(ros_domain_id) as h:
             pose = h.listen('/load/pose', 'geometry_msgs/msg/PoseStamped', timeout=STARTUP_S)
-            h.until(lambda: len(pose) >= 20, timeout=STARTUP_S, what='outputs')
+            h.wait_for(lambda: len(pose) >= 20, timeout=STARTUP_S, what='outputs')
             assert h.probe.count_publishers('/tf') == 0
             assert h.probe.count_publishers('/tf_static') == 0
     finally:
