@@ -21,8 +21,9 @@ from crane_wind_sim.bag.keys import PARAMS_KEY
 from crane_wind_sim.bag.shipped import ANEMOMETER_BAG, CRANE_GUSTS_BAG
 from crane_wind_sim.bag.validate import Tolerances, format_report, validate
 from crane_wind_sim.resources import share_path
+from crane_wind_sim.testing import Probe
 
-from .ros_support import ROOT, Command, Probe, matched, probe
+from .ros_support import ROOT, Command, matched
 from .support import altered_poses, copy_bag, shift, snapshot_count, twist
 
 if TYPE_CHECKING:
@@ -55,19 +56,19 @@ def test_node_fed_by_play_from_the_anemometer_bag_validates(tmp_path: Path) -> N
     player = Command(['play', str(share_path('bags', ANEMOMETER_BAG)), '--start-offset', '100',
                       '--playback-duration', str(PLAYED_S), '--start-paused'])
     try:
-        with probe() as p:
-            p.until(lambda: p.publishers('/load/pose') and p.subscribers('/load/pose'),
+        with Probe() as p:
+            p.wait_for(lambda: p.probe.count_publishers('/load/pose') and p.probe.count_subscribers('/load/pose'),
                     what='the node and the recorder')
-            p.until(lambda: p.publishers('/wind/velocity') and p.subscribers('/wind/velocity') >= 2,
+            p.wait_for(lambda: p.probe.count_publishers('/wind/velocity') and p.probe.count_subscribers('/wind/velocity') >= 2,
                     what='the player, matched by the node and the recorder')
-            p.until(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
-            p.until(lambda: matched(player.stderr(), '/wind/velocity') >= 2,  # best effort: no message lost
+            p.wait_for(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
+            p.wait_for(lambda: matched(player.stderr(), '/wind/velocity') >= 2,  # best effort: no message lost
                     what="the player's wind matched by the node and the recorder")
             p.trigger('/crane_wind_sim_player/resume')
             code, _, err = player.wait()
             assert code == 0, err
             flushed = snapshot_count(bag)
-            p.until(lambda: snapshot_count(bag) > flushed, what='a flush after the playback')
+            p.wait_for(lambda: snapshot_count(bag) > flushed, what='a flush after the playback')
     finally:
         player.stop()
         rec_code, _, rec_err = recorder.stop()
@@ -111,12 +112,12 @@ SETUPS = {
 
 def set_parameters(p: Probe, **values: float) -> None:
     """Set the node's parameters over its service; assert they were taken."""
-    client = p.node.create_client(SetParameters, '/crane_wind_sim/set_parameters')
-    p.until(client.service_is_ready, what='the parameter service')
+    client = p.probe.create_client(SetParameters, '/crane_wind_sim/set_parameters')
+    p.wait_for(client.service_is_ready, what='the parameter service')
     request = SetParameters.Request(parameters=[Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
                                                 for k, v in values.items()])
     future = client.call_async(request)
-    p.until(future.done, what='the parameter service to answer')
+    p.wait_for(future.done, what='the parameter service to answer')
     assert all(r.successful for r in future.result().results), future.result()
 
 
@@ -137,9 +138,9 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
                       '--playback-duration', '4', '--start-paused', *s['play']])
     commander = None
     try:
-        with probe() as p:
-            p.until(lambda: p.publishers('/load/pose') and p.subscribers('/load/pose'), what='the node and the recorder')
-            p.until(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
+        with Probe() as p:
+            p.wait_for(lambda: p.probe.count_publishers('/load/pose') and p.probe.count_subscribers('/load/pose'), what='the node and the recorder')
+            p.wait_for(lambda: recorded_parameters(bag), what="the node's parameters in the recording")
             commander = subprocess.Popen(
                 [sys.executable, '-m', 'test.bag.irregular_commands', '--seed', '7', '--count', '60', *s['commander']],
                 cwd=ROOT, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -160,7 +161,7 @@ def test_a_live_run_under_load_replays_exactly(tmp_path: Path, setup: str) -> No
             # heartbeat, which Fast DDS sends every 3 s: the recording goes on past one.
             time.sleep(REPAIR_S)
             flushed = snapshot_count(bag)
-            p.until(lambda: snapshot_count(bag) > flushed, what='a flush after the inputs')
+            p.wait_for(lambda: snapshot_count(bag) > flushed, what='a flush after the inputs')
     finally:
         busy.kill()
         busy.wait()

@@ -13,8 +13,9 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
 from crane_wind_sim.bag import BagError, BagWriter, jazzy_typestore, qos_profile
 from crane_wind_sim.bag.play import PlayOptions, Timeline, parse_remap, play, publisher_qos
 from crane_wind_sim.stamps import stamp_ns
+from crane_wind_sim.testing import Probe, Received
 
-from .ros_support import BEST_EFFORT, in_thread, probe
+from .ros_support import BEST_EFFORT, in_thread
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -40,9 +41,9 @@ def bag_of(path: Path, *, count: int = 20, start_ns: int = 10**9) -> Path:
     return path
 
 
-def values(box: list[tuple[int, bytes]]) -> list[float]:
-    """Return the data of raw Float64 messages."""
-    return [jazzy_typestore().deserialize_cdr(data, 'std_msgs/msg/Float64').data for _, data in box]
+def values(box: Received) -> list[float]:
+    """Return the data of the Float64 messages received."""
+    return [m.data for m in box.messages]
 
 
 def test_publisher_qos_adapts_recorded_offers() -> None:
@@ -82,47 +83,47 @@ def test_parse_remap() -> None:
 def test_plays_with_recorded_timing_rate_and_qos(tmp_path: Path) -> None:
     """Messages come in order at (t_i - t_0) / rate; a best-effort topic is offered best effort."""
     bag = bag_of(tmp_path / 'bag')
-    with probe() as p:
-        got = p.listen('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT)
+    with Probe() as p:
+        got = p.listen('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT, wait=False)
         options = PlayOptions(bag=bag, rate=2.0, start_paused=True)
         lines: list[str] = []
         with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
-            p.until(lambda: p.publishers('/wind/speed') > 0, what='the player')
-            (info,) = p.node.get_publishers_info_by_topic('/wind/speed')
+            p.wait_for(lambda: p.probe.count_publishers('/wind/speed') > 0, what='the player')
+            (info,) = p.probe.get_publishers_info_by_topic('/wind/speed')
             assert info.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT
-            p.until(lambda: '/wind/speed: matched by 1 subscription' in lines,  # best effort: none lost
+            p.wait_for(lambda: '/wind/speed: matched by 1 subscription' in lines,  # best effort: none lost
                     what="the player's /wind/speed matched by the probe")
             assert p.trigger('/crane_wind_sim_player/resume').message == 'playing'
-            p.until(lambda: 'result' in out or len(got) == 20, what='20 messages')
-            p.until(lambda: 'result' in out, what='the end of playback')
+            p.wait_for(lambda: 'result' in out or len(got) == 20, what='20 messages')
+            p.wait_for(lambda: 'result' in out, what='the end of playback')
     assert values(got) == [float(i) for i in range(20)]
-    gaps = np.diff([t for t, _ in got]) * 1e-9
+    gaps = np.diff(got.times_ns) * 1e-9
     assert np.median(gaps) == pytest.approx(STEP_NS * 1e-9 / 2.0, abs=0.01)
-    assert (got[-1][0] - got[0][0]) * 1e-9 == pytest.approx(19 * STEP_NS * 1e-9 / 2.0, abs=0.15)
+    assert (got.times_ns[-1] - got.times_ns[0]) * 1e-9 == pytest.approx(19 * STEP_NS * 1e-9 / 2.0, abs=0.15)
     assert out['result'].counts == {'/wind/speed': 20, '/other': 20}
 
 
 def test_topics_remap_offset_duration_and_clock(tmp_path: Path) -> None:
     """--topics, --remap, --start-offset and --playback-duration select; --clock publishes bag time."""
     bag = bag_of(tmp_path / 'bag')
-    with probe() as p:
-        got = p.listen('/renamed', 'std_msgs/msg/Float64')
-        other = p.listen('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT)
-        clock = p.listen('/clock', 'rosgraph_msgs/msg/Clock', BEST_EFFORT)
+    with Probe() as p:
+        got = p.listen('/renamed', 'std_msgs/msg/Float64', wait=False)
+        other = p.listen('/wind/speed', 'std_msgs/msg/Float64', BEST_EFFORT, wait=False)
+        clock = p.listen('/clock', 'rosgraph_msgs/msg/Clock', BEST_EFFORT, wait=False)
         options = PlayOptions(
             bag=bag, topics=('/other',), remap=(('/other', '/renamed'),), start_offset_s=0.2,
             playback_duration_s=0.3, clock_hz=50.0, start_paused=True,
         )
         lines: list[str] = []
         with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
-            p.until(lambda: '/renamed: matched by 1 subscription' in lines, what="the player's /renamed matched")
-            p.until(lambda: len(clock) >= 3, what='/clock while paused')
+            p.wait_for(lambda: '/renamed: matched by 1 subscription' in lines, what="the player's /renamed matched")
+            p.wait_for(lambda: len(clock) >= 3, what='/clock while paused')
             p.trigger('/crane_wind_sim_player/resume')
-            p.until(lambda: 'result' in out, what='the end of playback')
-            p.spin(0.1)
+            p.wait_for(lambda: 'result' in out, what='the end of playback')
+            p.wait_for(lambda: len(got) >= 7, what='the 7 messages played')
     assert values(got) == [-4.0, -5.0, -6.0, -7.0, -8.0, -9.0, -10.0]
-    assert other == []
-    stamps = [jazzy_typestore().deserialize_cdr(d, 'rosgraph_msgs/msg/Clock').clock for _, d in clock]
+    assert other.raw == []
+    stamps = [m.clock for m in clock.messages]
     ns = [stamp_ns(s) for s in stamps]
     assert ns[0] == 10**9 + 4 * STEP_NS  # paused at the start offset
     assert all(b >= a for a, b in zip(ns, ns[1:]))
@@ -132,14 +133,14 @@ def test_topics_remap_offset_duration_and_clock(tmp_path: Path) -> None:
 def test_pause_and_resume_services(tmp_path: Path) -> None:
     """~/pause holds the playback, ~/resume goes on where it stopped, ~/toggle_paused flips."""
     bag = bag_of(tmp_path / 'bag', count=40)
-    with probe() as p:
-        got = p.listen('/other', 'std_msgs/msg/Float64')
+    with Probe() as p:
+        got = p.listen('/other', 'std_msgs/msg/Float64', wait=False)
         options = PlayOptions(bag=bag, topics=('/other',), start_paused=True)
         lines: list[str] = []
         with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
-            p.until(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
+            p.wait_for(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
             assert p.trigger('/crane_wind_sim_player/toggle_paused').message == 'playing'
-            p.until(lambda: len(got) >= 5, what='5 messages')
+            p.wait_for(lambda: len(got) >= 5, what='5 messages')
             assert p.trigger('/crane_wind_sim_player/pause').message == 'paused'
             held = len(got)
             end = time.monotonic() + 0.5
@@ -147,21 +148,21 @@ def test_pause_and_resume_services(tmp_path: Path) -> None:
                 p.spin(0.05)
             assert len(got) <= held + 1  # at most one was on its way
             assert p.trigger('/crane_wind_sim_player/resume').success
-            p.until(lambda: 'result' in out, what='the end of playback')
-            p.spin(0.1)
+            p.wait_for(lambda: 'result' in out, what='the end of playback')
+            p.wait_for(lambda: len(got) >= 40, what='the 40 messages played')
     assert values(got) == [-float(i) for i in range(40)]
 
 
 def test_loop_plays_again_until_stopped(tmp_path: Path) -> None:
     """--loop starts over at the end; stopping ends it cleanly."""
     bag = bag_of(tmp_path / 'bag', count=5)
-    with probe() as p:
-        got = p.listen('/other', 'std_msgs/msg/Float64')
+    with Probe() as p:
+        got = p.listen('/other', 'std_msgs/msg/Float64', wait=False)
         options = PlayOptions(bag=bag, topics=('/other',), loop=True, rate=5.0, start_paused=True)
         lines: list[str] = []
         with in_thread(lambda stop: play(options, stop=stop, log=lines.append)) as out:
-            p.until(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
+            p.wait_for(lambda: '/other: matched by 1 subscription' in lines, what="the player's /other matched")
             p.trigger('/crane_wind_sim_player/resume')
-            p.until(lambda: len(got) >= 12, what='more than two passes')
+            p.wait_for(lambda: len(got) >= 12, what='more than two passes')
     assert values(got)[:12] == [-float(i % 5) for i in range(12)]
     assert out['result'].loops >= 2

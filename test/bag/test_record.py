@@ -25,8 +25,9 @@ from crane_wind_sim.bag import STATE_KEY, BagError, jazzy_typestore, read_custom
 from crane_wind_sim.bag.keys import LOG_TIME_KEY, PARAMS_KEY, RECOVERED_KEY, SOURCE_KEY
 from crane_wind_sim.bag.record import RecordOptions, default_topics, record
 from crane_wind_sim.bag.writer import BagWriter
+from crane_wind_sim.testing import Probe
 
-from .ros_support import Command, in_thread, probe
+from .ros_support import Command, in_thread
 from .support import snapshot_count
 
 if TYPE_CHECKING:
@@ -71,18 +72,18 @@ def test_default_topics_are_the_node_interface() -> None:
 def test_records_types_qos_and_parameters(tmp_path: Path, storage: Storage) -> None:
     """The bag has the published topics with Jazzy types and hashes, the offered QoS, the parameters."""
     bag = tmp_path / 'rec'
-    with probe() as p:
-        sim = Node('crane_wind_sim', context=p.ctx, parameter_overrides=[
+    with Probe() as p:
+        sim = Node('crane_wind_sim', context=p.context, parameter_overrides=[
             Parameter('rate_hz', value=50.0), Parameter('load.mass', value=2.5),
         ], automatically_declare_parameters_from_overrides=True)
         sim.declare_parameter('load.hook_offset', Parameter.Type.DOUBLE_ARRAY)  # declared, unset
         p.executor.add_node(sim)
-        speed = p.node.create_publisher(Float64, '/wind/speed', SENSOR)
-        pose = p.node.create_publisher(PoseStamped, '/load/pose', LATCHED)
-        other = p.node.create_publisher(Float64, '/not/recorded', 10)
+        speed = p.probe.create_publisher(Float64, '/wind/speed', SENSOR)
+        pose = p.probe.create_publisher(PoseStamped, '/load/pose', LATCHED)
+        other = p.probe.create_publisher(Float64, '/not/recorded', 10)
         options = RecordOptions(out=bag, storage=storage, flush_interval_s=0.2)
         with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: speed.get_subscription_count() and pose.get_subscription_count(),  # the writers' view
+            p.wait_for(lambda: speed.get_subscription_count() and pose.get_subscription_count(),  # the writers' view
                     what='the recorder matched by the publishers')
             start = time.time_ns()
             for i in range(20):
@@ -92,10 +93,10 @@ def test_records_types_qos_and_parameters(tmp_path: Path, storage: Storage) -> N
                 pose.publish(msg)
                 other.publish(Float64(data=-1.0))
                 p.spin(0.01)
-            p.until(lambda: snapshot_count(bag) >= 40, what='a flush of 40 messages')
-            hashes = {t: str(p.node.get_publishers_info_by_topic(t)[0].topic_type_hash)
+            p.wait_for(lambda: snapshot_count(bag) >= 40, what='a flush of 40 messages')
+            hashes = {t: str(p.probe.get_publishers_info_by_topic(t)[0].topic_type_hash)
                       for t in ('/wind/speed', '/load/pose')}
-            p.until(lambda: '/**/crane_wind_sim' in read_custom_data_snapshot(bag), what='the parameters')
+            p.wait_for(lambda: '/**/crane_wind_sim' in read_custom_data_snapshot(bag), what='the parameters')
         p.executor.remove_node(sim)
         sim.destroy_node()
     summary = out['result']
@@ -137,9 +138,9 @@ def test_records_types_qos_and_parameters(tmp_path: Path, storage: Storage) -> N
 def test_use_sim_time_logs_the_last_clock(tmp_path: Path) -> None:
     """With use_sim_time, each message is logged at the sim time of the last /clock received."""
     bag = tmp_path / 'rec'
-    with probe() as p:
-        clock = p.node.create_publisher(Clock, '/clock', QoSProfile(depth=1))
-        speed = p.node.create_publisher(Float64, '/wind/speed', 10)
+    with Probe() as p:
+        clock = p.probe.create_publisher(Clock, '/clock', QoSProfile(depth=1))
+        speed = p.probe.create_publisher(Float64, '/wind/speed', 10)
         options = RecordOptions(out=bag, topics=('/wind/speed',), use_sim_time=True, flush_interval_s=0.2)
         with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)):
             tick = 0
@@ -151,7 +152,7 @@ def test_use_sim_time_logs_the_last_clock(tmp_path: Path) -> None:
                 msg.clock.sec, msg.clock.nanosec = 100 + tick // 100, (tick % 100) * 10_000_000
                 clock.publish(msg)
 
-            p.until(lambda: (publish_clock(), speed.get_subscription_count())[1] > 0,
+            p.wait_for(lambda: (publish_clock(), speed.get_subscription_count())[1] > 0,
                     what='the recorder matched by the /wind/speed publisher')
             for _ in range(3):
                 publish_clock()
@@ -159,7 +160,7 @@ def test_use_sim_time_logs_the_last_clock(tmp_path: Path) -> None:
             for i in range(10):
                 speed.publish(Float64(data=float(i)))
                 p.spin(0.02)
-            p.until(lambda: snapshot_count(bag) >= 10, what='a flush of 10 messages')
+            p.wait_for(lambda: snapshot_count(bag) >= 10, what='a flush of 10 messages')
             last = 100 * 10**9 + tick * 10_000_000
     times = [m.time_ns for m in read_messages(bag)]
     assert len(times) == 10
@@ -181,13 +182,13 @@ def test_signal_closes_the_bag_complete(tmp_path: Path, sig: int) -> None:
     bag = tmp_path / 'rec'
     recorder = Command(['record', '-o', str(bag), '--flush-interval', '0.2', '/wind/speed'])
     try:
-        with probe() as p:
-            speed = p.node.create_publisher(Float64, '/wind/speed', 100)  # depth: none overwritten unsent
-            p.until(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
+        with Probe() as p:
+            speed = p.probe.create_publisher(Float64, '/wind/speed', 100)  # depth: none overwritten unsent
+            p.wait_for(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
             for i in range(30):
                 speed.publish(Float64(data=float(i)))
                 p.spin(0.005)
-            p.until(lambda: snapshot_count(bag) == 30, what='a flush of 30 messages')
+            p.wait_for(lambda: snapshot_count(bag) == 30, what='a flush of 30 messages')
     finally:
         code, _, err = recorder.stop(sig)
     assert code == 0, err
@@ -204,9 +205,9 @@ def test_sigkill_loses_at_most_the_last_flush_interval(tmp_path: Path, storage: 
     recorder = Command(['record', '-o', str(bag), '-s', storage, '--flush-interval', str(flush), '/wind/speed'])
     sent = 0
     try:
-        with probe() as p:
-            speed = p.node.create_publisher(Float64, '/wind/speed', 100)
-            p.until(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
+        with Probe() as p:
+            speed = p.probe.create_publisher(Float64, '/wind/speed', 100)
+            p.wait_for(lambda: speed.get_subscription_count() > 0, what='the recorder matched by the publisher')
             end = time.monotonic() + 2.5
             while time.monotonic() < end:
                 speed.publish(Float64(data=float(sent)))
@@ -277,12 +278,12 @@ def test_a_stalled_recorder_stopped_behind_loses_no_message(tmp_path: Path, monk
 
     monkeypatch.setattr(BagWriter, 'write_raw', slow_write)
     n = 600
-    with probe() as p:
-        pose = p.node.create_publisher(PoseStamped, '/load/pose', 10)  # the node's output QoS
-        speed = p.node.create_publisher(Float64, '/wind/speed', 10)
+    with Probe() as p:
+        pose = p.probe.create_publisher(PoseStamped, '/load/pose', 10)  # the node's output QoS
+        speed = p.probe.create_publisher(Float64, '/wind/speed', 10)
         options = RecordOptions(out=bag, topics=('/load/pose', '/wind/speed'), flush_interval_s=0.2)
         with in_thread(lambda stop: record(options, stop=stop, log=lambda _: None)) as out:
-            p.until(lambda: pose.get_subscription_count() > 0 and speed.get_subscription_count() > 0,
+            p.wait_for(lambda: pose.get_subscription_count() > 0 and speed.get_subscription_count() > 0,
                     what='the recorder matched by the publishers')
             for i in range(n):
                 msg = PoseStamped()

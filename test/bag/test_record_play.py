@@ -14,8 +14,9 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 from crane_wind_sim.bag import read_raw
+from crane_wind_sim.testing import Probe
 
-from .ros_support import Command, matched, probe
+from .ros_support import Command, matched
 from .support import snapshot_count
 
 if TYPE_CHECKING:
@@ -47,13 +48,13 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
     first, second = tmp_path / 'first', tmp_path / 'second'
     recorder = Command(['record', '-o', str(first), '--flush-interval', '0.2', *TOPICS])
     try:
-        with probe() as p:
+        with Probe() as p:
             pubs = {
-                '/wind/speed': p.node.create_publisher(Float64, '/wind/speed', QOS['/wind/speed']),
-                '/joint_commands': p.node.create_publisher(JointState, '/joint_commands', QOS['/joint_commands']),
-                '/load/pose': p.node.create_publisher(PoseStamped, '/load/pose', QOS['/load/pose']),
+                '/wind/speed': p.probe.create_publisher(Float64, '/wind/speed', QOS['/wind/speed']),
+                '/joint_commands': p.probe.create_publisher(JointState, '/joint_commands', QOS['/joint_commands']),
+                '/load/pose': p.probe.create_publisher(PoseStamped, '/load/pose', QOS['/load/pose']),
             }
-            p.until(lambda: all(pub.get_subscription_count() for pub in pubs.values()),  # the writers' view
+            p.wait_for(lambda: all(pub.get_subscription_count() for pub in pubs.values()),  # the writers' view
                     what='the first recorder matched by every publisher')
             for i in range(COUNT):
                 pubs['/wind/speed'].publish(Float64(data=0.5 * i))
@@ -65,7 +66,7 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
                 end = time.monotonic() + 0.05
                 while time.monotonic() < end:
                     p.spin(0.01)
-            p.until(lambda: snapshot_count(first) == 3 * COUNT, what='the first recording')
+            p.wait_for(lambda: snapshot_count(first) == 3 * COUNT, what='the first recording')
     finally:
         code, _, err = recorder.stop()
     assert code == 0, err
@@ -73,13 +74,13 @@ def test_record_play_record_gives_the_same_messages(tmp_path: Path) -> None:
     recorder = Command(['record', '-o', str(second), '--flush-interval', '0.2', *TOPICS])
     player = Command(['play', str(first), '--start-paused'])
     try:
-        with probe() as p:
-            p.until(lambda: all(matched(player.stderr(), t) for t in TOPICS),
+        with Probe() as p:
+            p.wait_for(lambda: all(matched(player.stderr(), t) for t in TOPICS),
                     what="the second recorder matched by the player's publishers")
             p.trigger('/crane_wind_sim_player/resume')
             code, _, err = player.wait()
             assert code == 0, err
-            p.until(lambda: snapshot_count(second) == 3 * COUNT, what='the second recording')
+            p.wait_for(lambda: snapshot_count(second) == 3 * COUNT, what='the second recording')
     finally:
         player.stop()
         code, _, err = recorder.stop()
