@@ -158,6 +158,7 @@ def test_the_graph_is_read() -> None:
     assert 'core.load' in GRAPH['core.kernel']  # from .load import ...
     assert 'errors' in GRAPH['core.params']  # from ..errors import ParameterError
     assert 'bag.play' in GRAPH['app.play']  # inside a function: from ..bag.play import ...
+    assert 'ros.convert' in GRAPH['testing.probe']  # inside a function too
     assert 'ros.node' in GRAPH['ros.executable']  # inside a function: from .node import CraneSimNode
     assert 'ros.executable' not in GRAPH['ros.node']  # the executable imports the node, not the other way
     assert 'app.cli' in GRAPH['__main__']
