@@ -21,6 +21,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -78,22 +79,43 @@ NOTICE = ('compiling the core: the first start after an install does it once '
           '(`crane-wind-sim precompile` does it ahead)')
 
 
+def tick_cached() -> bool | None:
+    """Tell whether numba's cache holds the node's compiled tick for the source as it is now.
+
+    True: the start loads it; False: it compiles (no cache, or one of another source); None: numba's
+    cache cannot be read here (its internals differ), so only the time taken can tell.
+    """
+    if not ENABLED:
+        return True
+    try:
+        from .core.kernel import run
+
+        dispatcher: Any = run
+        return bool(dispatcher._cache._cache_file._load_index())  # noqa: SLF001 - numba's own check of the index
+    except Exception:  # noqa: BLE001 - any failure to read it: not known
+        return None
+
+
 @contextlib.contextmanager
 def noticing(notice: Callable[[str], None], *, after_s: float = NOTICE_S) -> Iterator[Callable[[], float]]:
-    """For a block that may compile the core: call notice(NOTICE) if it is still running after after_s.
+    """For a block that may compile the core: call notice(NOTICE) if it compiles and is still running after after_s.
 
-    From the cache the node's start takes a fraction of a second; a start that takes longer is
-    compiling, and whoever waits for the node hears why (from a timer thread). Yields a function
-    that returns the seconds since the block began.
+    From the cache the node's start takes a fraction of a second (more on a loaded machine); one
+    that compiles takes longer, and whoever waits for the node hears why (from a timer thread). A
+    start whose tick is in the cache says nothing, however long it takes (tick_cached). Yields a
+    function that returns the seconds since the block began, or 0.0 when the tick was cached.
     """
     start = time.perf_counter()
-    timer = threading.Timer(after_s, notice, args=(NOTICE,))
-    timer.daemon = True
-    timer.start()
+    cached = tick_cached()
+    timer = threading.Timer(after_s, notice, args=(NOTICE,)) if not cached else None
+    if timer is not None:
+        timer.daemon = True
+        timer.start()
     try:
-        yield lambda: time.perf_counter() - start
+        yield lambda: 0.0 if cached else time.perf_counter() - start
     finally:
-        timer.cancel()
+        if timer is not None:
+            timer.cancel()
 
 
 def warm() -> None:
