@@ -20,6 +20,7 @@ import contextlib
 import ctypes
 import os
 import signal
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -69,19 +70,36 @@ def stop_signals() -> tuple[int, ...]:
     return tuple(s for s in STOP_SIGNALS if not (s == signal.SIGHUP and detached()))
 
 
+_STOP = threading.Event()
+"""Set when a stop signal came within stops_as_interrupt()."""
+
+
 def _interrupt(signum: int, frame: Any) -> None:
+    _STOP.set()
     raise KeyboardInterrupt
+
+
+def stop_requested() -> bool:
+    """Tell whether a stop signal came within stops_as_interrupt().
+
+    Its KeyboardInterrupt may have come out as another error of a C++ call it interrupted (rclpy's
+    take of a message raises RuntimeError then).
+    """
+    return _STOP.is_set()
 
 
 @contextlib.contextmanager
 def stops_as_interrupt() -> Iterator[None]:
-    """For the block, SIGTERM and SIGHUP raise KeyboardInterrupt in the main thread, as SIGINT does.
+    """For the block, SIGINT, SIGTERM and SIGHUP raise KeyboardInterrupt in the main thread (stop_requested() tells).
 
     So the ``finally`` blocks that stop children and close files run whichever signal came. Only
     in the main thread (elsewhere the block changes nothing); the old handlers come back after.
     """
+    _STOP.clear()
     try:
-        previous = {s: signal.signal(s, _interrupt) for s in stop_signals() if s != signal.SIGINT}
+        # SIGINT only where Python's own handler has it (an ignored one, as a background job has, stays so).
+        stops = [s for s in stop_signals() if s != signal.SIGINT or signal.getsignal(s) is signal.default_int_handler]
+        previous = {s: signal.signal(s, _interrupt) for s in stops}
     except ValueError:  # not the main thread
         previous = {}
     try:

@@ -154,3 +154,15 @@ def test_a_launched_child_takes_sigint_though_its_launcher_ignores_it(tmp_path: 
                             stdin=subprocess.DEVNULL, timeout=120, check=False)
     assert result.returncode == 0, result.stderr
     assert result.stdout.split() == [str(-signal.SIGINT)], result.stdout  # stopped by it, not SIGKILLed after 10 s
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_within_the_block_is_told_after_its_interrupt(sig: signal.Signals) -> None:
+    """A stop signal in stops_as_interrupt(): a KeyboardInterrupt, and stop_requested() says one came."""
+    with pytest.raises(KeyboardInterrupt), process.stops_as_interrupt():
+        assert not process.stop_requested()
+        os.kill(os.getpid(), sig)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:  # the handler runs between two bytecodes, at once
+            pass
+    assert process.stop_requested()

@@ -46,7 +46,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from .. import stamps
+from .. import process, stamps
 from ..bag.record import default_topics
 from ..bag.shipped import CRANE_GUSTS_BAG
 from ..control import PAPER_CYCLE
@@ -128,7 +128,12 @@ class _Probe:
         self.node.create_subscription(Clock, '/clock', on_clock, qos)
 
     def spin(self) -> None:
-        self.executor.spin_once(timeout_sec=0.05)
+        try:
+            self.executor.spin_once(timeout_sec=0.05)
+        except RuntimeError:
+            if process.stop_requested():  # the stop's KeyboardInterrupt, come out of rclpy's C++ as this
+                raise KeyboardInterrupt from None
+            raise
 
     def subscribed_by(self, topic: str, node: str) -> bool:
         return any(i.node_name == node for i in self.node.get_subscriptions_info_by_topic(topic))

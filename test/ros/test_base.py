@@ -44,10 +44,10 @@ def test_a_run_on_a_moving_base_replays_exactly(ros_domain_id: int, tmp_path) ->
         send(h, 'base_acceleration', base_acceleration(0.0, 0.0, 0.0, frame=''))
         step(h, 10)
         topic, msgtype = applied['base']
-        h.until(lambda: len(h.received[topic]) >= 2, what='two applied base messages')
+        h.wait_for(lambda: len(h.received[topic]) >= 2, what='two applied base messages')
         pose = h.received[interface.resolve(interface.OUTPUTS['pose'].name)]
-        h.until(lambda: len(pose) >= 23, what='23 poses')
-        bases = [(stamp_ns(m.header.stamp), m.accel.linear.x) for m in h.messages(topic, msgtype)]
+        h.wait_for(lambda: len(pose) >= 23, what='23 poses')
+        bases = [(stamp_ns(m.header.stamp), m.accel.linear.x) for m in h.received[topic].messages]
         assert bases == [(3 * DT_NS, 0.8), (13 * DT_NS, 0.0)]
         assert h.node.simulation.snapshot().boom_tip[0] > 0.01  # the base carried the tip along x
         bag = tmp_path / 'applied'
@@ -56,7 +56,7 @@ def test_a_run_on_a_moving_base_replays_exactly(ros_domain_id: int, tmp_path) ->
             for name, kind in topics:
                 writer.add_topic(name, kind)
             for name, _ in topics:
-                for i, data in enumerate(h.received[name]):
+                for i, data in enumerate(h.received[name].raw):
                     writer.write_raw(name, i, data)
     report = validate(bag)
     assert report.time_base == 'applied'
