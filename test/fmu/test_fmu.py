@@ -16,7 +16,7 @@ from crane_wind_sim.control.cycle import cycle_velocities
 from crane_wind_sim.core import JOINT_NAMES
 from crane_wind_sim.design.fmu.slave import INPUTS, OUTPUTS
 from crane_wind_sim.messages.interface import INPUTS as TOPICS
-from crane_wind_sim.messages.interface import resolve
+from crane_wind_sim.messages.interface import TYPESTORE, resolve
 from crane_wind_sim.scenarios.builtin import SCENARIOS, crane_cycle_commands
 from crane_wind_sim.scenarios.wind_spec import held_wind, parse_wind_spec
 
@@ -32,13 +32,15 @@ def crane_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _signals(times: np.ndarray, commands: np.ndarray, wind: np.ndarray) -> np.ndarray:
+def _signals(times: np.ndarray, commands: np.ndarray, wind: np.ndarray, base: np.ndarray | None = None) -> np.ndarray:
     sig = np.zeros(times.size, dtype=[('time', float)] + [(n, float) for n in INPUTS])
     sig['time'] = times
     for j, name in enumerate(JOINT_NAMES):
         sig[f'joint_commands.{name}'] = commands[:, j]
     for i, axis in enumerate('xyz'):
         sig[f'wind_velocity.{axis}'] = wind[:, i]
+        if base is not None:
+            sig[f'base_acceleration.{axis}'] = base[:, i]
     return sig
 
 
@@ -53,6 +55,8 @@ def test_fmu_passes_fmpys_validation(crane_fmu: Path) -> None:
     assert by_causality['input'] == set(INPUTS)
     assert by_causality['output'] == set(OUTPUTS)
     assert {'load.mass', 'rope.length', 'load.size[3]', 'wind.profile'} <= by_causality['parameter']
+    sea_state = {f'base.{m}.{k}' for m in ('heave', 'roll', 'pitch') for k in ('amplitude', 'period', 'phase')}
+    assert sea_state | {'base.tilt[1]', 'base.tilt[2]'} <= by_causality['parameter']
     assert float(next(v for v in md.modelVariables if v.name == 'load.mass').start) == 1200.0
 
 
@@ -102,6 +106,50 @@ def test_fmu_and_simulate_give_the_same_trajectory(crane_fmu: Path, tmp_path: Pa
     assert np.ptp(result['rope.tension']) > 100.0
 
 
+def test_fmu_on_a_moving_base_gives_simulates_trajectory(crane_fmu: Path, tmp_path: Path) -> None:
+    """A constant base acceleration (FMU inputs) on a heaving base (FMU parameters) gives simulate's trajectory.
+
+    `simulate` takes the same acceleration from a base/acceleration bag (one message at t = 0, held)
+    and the sea state from -p: the load's centre of mass agrees to 1e-9 m at every step (the same
+    code: in fact exactly), and the base really moved it.
+    """
+    duration, accel = 6.0, (0.4, -0.15, 0.05)
+    sea = {'base.heave.amplitude': 0.3, 'base.heave.period': 4.0}
+    topic = resolve(TOPICS['base_acceleration'].name)
+    bag = tmp_path / 'base'
+    T = TYPESTORE.types
+    v3 = T['geometry_msgs/msg/Vector3']
+    msg = T['geometry_msgs/msg/AccelStamped'](
+        header=T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=0, nanosec=0), frame_id='world'),
+        accel=T['geometry_msgs/msg/Accel'](linear=v3(x=accel[0], y=accel[1], z=accel[2]),
+                                           angular=v3(x=0.0, y=0.0, z=0.0)))
+    with BagWriter(bag) as writer:
+        writer.add_topic(topic, TOPICS['base_acceleration'].msgtype)
+        writer.write(topic, 0, msg)
+    out = tmp_path / 'sim'
+    overrides = [a for k, v in sea.items() for a in ('-p', f'{k}:={v!r}')]
+    assert main(['simulate', '--params', CRANE, '--inputs', str(bag), *overrides, '--duration', str(duration),
+                 '--out', str(out), '--quiet']) == 0
+    recorded = {m.time_ns: m.msg.pose.position
+                for m in read_messages(out, topics={'/load/pose': 'geometry_msgs/msg/PoseStamped'})}
+
+    n = round(duration / STEP)
+    times = np.arange(n + 1) * STEP
+    result = simulate_fmu(str(crane_fmu), stop_time=duration, step_size=STEP, output_interval=STEP,
+                          start_values=sea, output=list(OUTPUTS),
+                          input=_signals(times, np.zeros((n + 1, 4)), np.zeros((n + 1, 3)),
+                                         np.tile(accel, (n + 1, 1))))
+    assert result.size == n + 1
+    worst = 0.0
+    for row in result[1:]:
+        p = recorded[round(row['time'] * 1e9)]
+        worst = max(worst, math.dist((p.x, p.y, p.z), [row[f'load.position.{a}'] for a in 'xyz']))
+    assert worst <= 1e-9
+    travel = [result[-1][f'load.position.{a}'] - result[0][f'load.position.{a}'] for a in 'xyz']
+    # The base went 0.5 a t^2 (7.2 m along x at 0.4 m/s^2 over 6 s); the load followed it.
+    assert abs(travel[0] - 0.5 * accel[0] * duration**2) < 1.0
+
+
 def test_fmu_parameters_override_the_baked_ones(crane_fmu: Path) -> None:
     """A start value for an FMU parameter replaces the baked one: a lighter load on a longer rope hangs at m g."""
     result = simulate_fmu(str(crane_fmu), stop_time=1.0, step_size=0.1, output=list(OUTPUTS),
@@ -145,7 +193,10 @@ def test_fmu_instantiates_again_and_again(crane_fmu: Path) -> None:
 
 
 def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
-    """A co-simulation host written in C (no Python of its own) runs the FMU to the same outputs as fmpy, to 1e-12."""
+    """A co-simulation host written in C (no Python of its own) runs the FMU to the same outputs as fmpy, to 1e-12.
+
+    The host sets the first seven inputs (the joints and the wind); the base acceleration keeps its start, 0.
+    """
     import os
     import shutil
     import subprocess
@@ -171,7 +222,7 @@ def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
     outputs = ['load.position.x', 'load.position.y', 'load.position.z', 'rope.tension', 'joint_states.slew']
     inputs = (0.2, 0.0, 0.0, 0.0, 6.0, 2.0, 0.0)
     args = [str(host), str(unzipped / 'binaries' / 'linux64' / 'CraneWindSim.so'), (unzipped / 'resources').as_uri(),
-            md.guid, '40', '0.05', *(str(refs[n]) for n in INPUTS), str(len(outputs)),
+            md.guid, '40', '0.05', *(str(refs[n]) for n in INPUTS[:7]), str(len(outputs)),
             *(str(refs[n]) for n in outputs), *(repr(v) for v in inputs)]
     env = dict(os.environ, LD_PRELOAD=str(libpython), PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     done = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120, check=False)

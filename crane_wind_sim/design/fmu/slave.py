@@ -3,10 +3,12 @@
 The FMU carries a parameter file (PARAMETER_FILE in its resources) made when it was built; every
 scalar parameter of the core (and the elements of its vector parameters) is also an FMU parameter
 of the same name, started at the baked value and settable before initialisation. Inputs are the
-joint velocity commands and the wind vector at the anemometer, held over a communication step;
-outputs the load's pose, its Bryant angles, the rope tension and the joint positions after it.
-A step must be a whole number of ticks of 1/rate_hz: each tick commands the joints and sets the
-wind, then advances the core (core.Simulation), as the offline simulator does with its inputs.
+joint velocity commands, the wind vector at the anemometer and the crane base's acceleration
+(core/base.py; 0, the default, leaves a base that the sea-state parameters `base.*` alone move),
+held over a communication step; outputs the load's pose, its Bryant angles, the rope tension and
+the joint positions after it. A step must be a whole number of ticks of 1/rate_hz: each tick
+commands the joints and sets the wind and the base acceleration, then advances the core
+(core.Simulation), as the offline simulator does with its inputs.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from pythonfmu.variables import Boolean, Integer, Real, String
 
 from ... import config, stamps
-from ...core import JOINT_NAMES, Simulation, Snapshot
+from ...core import JOINT_NAMES, InputError, Simulation, Snapshot
 from .build import PARAMETER_FILE
 
 NODE_ONLY = (
@@ -32,8 +34,9 @@ NODE_ONLY_SUFFIXES = ('.command_interface',)
 """Ends of such names: how joints.<name>.command_interface decodes packed joint_commands."""
 
 INPUTS: tuple[str, ...] = (*(f'joint_commands.{j}' for j in JOINT_NAMES), 'wind_velocity.x', 'wind_velocity.y',
-                           'wind_velocity.z')
-"""Velocity commands (rad/s, m/s; winch positive paying out) and the wind at the anemometer (world, m/s)."""
+                           'wind_velocity.z', 'base_acceleration.x', 'base_acceleration.y', 'base_acceleration.z')
+"""Velocity commands (rad/s, m/s; winch positive paying out), the wind at the anemometer (world, m/s) and the
+crane base's acceleration (world, m/s^2; Simulation.set_base_acceleration)."""
 
 OUTPUTS: tuple[str, ...] = (
     'load.position.x', 'load.position.y', 'load.position.z',
@@ -138,8 +141,15 @@ class CraneWindSimSlave(Fmi2Slave):
             return False
         commands = [self._inputs[f'joint_commands.{j}'] for j in JOINT_NAMES]
         wind = (self._inputs['wind_velocity.x'], self._inputs['wind_velocity.y'], self._inputs['wind_velocity.z'])
+        base = (self._inputs['base_acceleration.x'], self._inputs['base_acceleration.y'],
+                self._inputs['base_acceleration.z'])
         if not all(math.isfinite(v) for v in (*commands, *wind)):
             self.log(f'inputs are not finite: commands {commands!r}, wind {wind!r}', status=Fmi2Status.error)
+            return False
+        try:
+            sim.set_base_acceleration(base)  # held, checked: finite and not absurd
+        except InputError as exc:
+            self.log(str(exc), status=Fmi2Status.error)
             return False
         for _ in range(round(ticks)):
             sim.set_wind(wind)
