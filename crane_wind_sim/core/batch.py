@@ -5,7 +5,8 @@ takes per call and simulation the velocity commands of some joints (held) and pe
 at the anemometer. It is Simulation.advance() for inputs given at every tick (so none goes stale): the
 same compiled tick (kernel.tick), so simulation i of a batch and a Simulation fed
 the same inputs agree exactly (docs/exactness.md). Joints not commanded hold, as a Simulation's do before
-their first command.
+their first command. It has no moving base (base.py): parameters with a sea state or a tilt are
+refused, and it takes no base acceleration.
 """
 
 from __future__ import annotations
@@ -14,14 +15,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import DivergenceError, InputError
+from ..errors import DivergenceError, InputError, ParameterError
 from .actuator import HOLD, VELOCITY
 from .aero import profile_factor
+from .base import B_ON, moved, sea_state
 from .crane import boom_tip
 from .divergence import check_state
 from .inputs import ABSURD_WIND, joint_index
 from .jit import jit
-from .kernel import A_CRANE, A_TIP, A_WIND, WIND, piece_args, state_ok, tick, tip_reading_scale
+from .kernel import A_BASE, A_CRANE, A_TIP, A_WIND, WIND, piece_args, state_ok, tick, tip_reading_scale
 from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
 from .rotation import quat_to_matrix
@@ -39,10 +41,14 @@ def observe_into(y: np.ndarray, q: np.ndarray, qd: np.ndarray, args: np.ndarray,
 
     out: theta_x, theta_y (rad), their rates (rad/s), the joint positions (4) and velocities (4)
     in JOINT_NAMES order, and the air velocity at the load's height (3, world, m/s). args is a
-    piece's argument array with the constants, the crane, the held wind and the tip flag.
+    piece's argument array with the constants, the crane, the held wind and the tip flag, and its
+    base block (A_BASE) the base at the time observed (Simulation.base_block) if it moves: the
+    swing is then the rope's from the moved tip, in the world frame.
     """
     zero = np.zeros(4)
-    tip, tip_v, _ = boom_tip(q, qd, zero, args[A_CRANE], args[A_CRANE + 1])
+    tip, tip_v, tip_a = boom_tip(q, qd, zero, args[A_CRANE], args[A_CRANE + 1])
+    if args[A_BASE + B_ON] != 0.0:  # a moving base carries the tip (args' block at the time observed)
+        tip, tip_v, tip_a = moved(args, A_BASE, 0.0, tip, tip_v, tip_a)
     r = quat_to_matrix((y[6], y[7], y[8], y[9]))
     h = (args[C_HX], args[C_HY], args[C_HZ])
     w = (y[10], y[11], y[12])
@@ -127,10 +133,15 @@ class Batch:
 
         Raises:
             InputError: n < 1 or an unknown joint.
+            ParameterError: The parameters move the base (a sea state or a tilt, base.*): not supported.
         """
         if n < 1:
             msg = f'a batch needs at least one simulation, got {n}'
             raise InputError(msg)
+        if sea_state(params)[B_ON] != 0.0:
+            msg = ('a batch of simulations does not support a moving base: the sea state and tilt (base.*) '
+                   'must be 0 (core.Simulation and CraneWindEnv take them)')
+            raise ParameterError(msg)
         self.params = params
         self.joints = tuple(joint_index(j) for j in joints)
         self._template = Simulation(params)

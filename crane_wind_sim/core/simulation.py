@@ -16,11 +16,25 @@ import numpy as np
 from ..errors import InputError, IntegrationError
 from .actuator import POSITION, VELOCITY
 from .aero import profile_factor
-from .base import B_ON, moved, sea_state
+from .base import B_ON, B_P, B_T, BASE_SIZE, moved, sea_state
 from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
-from .kernel import DIVERGED, MIN_TIP_HEIGHT, O_DONE, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
+from .kernel import (
+    DIVERGED,
+    MIN_TIP_HEIGHT,
+    O_DONE,
+    OUT_SIZE,
+    R_BASE,
+    R_BASE_TIME,
+    U_BASE,
+    Outcome,
+    fill,
+    fill_rows,
+    piece_args,
+    run,
+    setup,
+)
 from .load import STATE_SIZE, LoadModel, RopeEnds
 from .params import JOINT_NAMES, SimParams
 from .reference import run as reference_run
@@ -105,6 +119,19 @@ class Simulation:
     def state(self) -> np.ndarray:
         """Return a copy of the load's state vector (see load.py)."""
         return records(self._rec)['state'].copy()
+
+    def base_block(self) -> np.ndarray:
+        """Return the base now as a base block (base.py's layout B_*): moved(block, 0, 0.0, ...) carries a point.
+
+        The parameters' sea state and tilt, the driven translation and the acceleration of the last
+        tick, the sim time; B_ON set if the base moves (as fill() reads a record).
+        """
+        b = self._setup[U_BASE:U_BASE + BASE_SIZE].copy()
+        rec = self._rec
+        b[B_P:B_P + 9] = rec[R_BASE:R_BASE + 9]
+        b[B_T] = rec[R_BASE_TIME]
+        b[B_ON] = float(b[B_ON] != 0.0 or bool(np.any(b[B_P:B_P + 9] != 0.0)))
+        return b
 
     @property
     def last_tick(self) -> TickStats:

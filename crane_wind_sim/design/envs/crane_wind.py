@@ -5,7 +5,9 @@ ticks_per_step ticks of the core at the parameters' rate_hz, exactly as the node
 simulator step it (core.Simulation), and returns the swing, the joints and the wind at the load
 (rewards.OBSERVATION_NAMES). The wind is a `--wind` source spec (wind_spec.SPEC_HELP) fed as the
 offline simulator feeds it: a message every 1/rate from t = 0, in force from the first tick at or
-after it. See docs/controller-design.md.
+after it. The crane may stand on a moving base (core/base.py): the sea state and tilt of the
+parameters (base.*) and a base acceleration, constant or a function of the sim time, set at every
+tick as the wind is. See docs/controller-design.md.
 """
 
 from __future__ import annotations
@@ -21,15 +23,40 @@ import numpy as np
 
 from ... import config, stamps
 from ...core import JOINT_NAMES, InputError, ParameterError, SimParams, Simulation
+from ...core.base import B_ON, BASE_SIZE, sea_state
 from ...core.batch import OBSERVATION_SIZE, observe_into
-from ...core.inputs import joint_index
-from ...core.kernel import WIND, piece_args
+from ...core.inputs import check_base_acceleration, joint_index
+from ...core.kernel import A_BASE, WIND, piece_args
 from ...core.load import CENTRE_OF_MASS
 from ...core.wind import Kaimal
 from ...scenarios.wind_spec import WindSpec, held_wind, parse_wind_spec
 from .rewards import SlewToTarget
 
 Reward = Callable[[np.ndarray, np.ndarray, float], Any]
+BaseAcceleration = Callable[[float], Sequence[float]] | Sequence[float]
+"""The base acceleration of an env: a constant (ax, ay, az) or a function of the sim time, s; world, m/s^2."""
+
+
+def base_acceleration_source(
+    base_acceleration: BaseAcceleration | None,
+) -> tuple[float, float, float] | Callable[[float], Sequence[float]] | None:
+    """Return a constant base acceleration as three floats (None for none or zeros), a function as it is.
+
+    Raises:
+        ParameterError: A constant that is not three finite numbers, or is absurd.
+    """
+    if base_acceleration is None or callable(base_acceleration):
+        return base_acceleration
+    try:
+        a = tuple(float(v) for v in base_acceleration)
+        if len(a) != 3:
+            msg = f'base_acceleration must be 3 numbers (world, m/s^2) or a function of time, got {base_acceleration!r}'
+            raise ParameterError(msg)
+        check_base_acceleration((a[0], a[1], a[2]), what='base_acceleration')
+    except (TypeError, ValueError, InputError) as exc:
+        msg = f'base_acceleration: {exc}'
+        raise ParameterError(msg) from None
+    return None if not any(a) else (a[0], a[1], a[2])
 
 
 def resolve_params(
@@ -95,6 +122,7 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         ticks_per_step: int = 5,
         episode_s: float = 30.0,
         render_mode: str | None = None,
+        base_acceleration: BaseAcceleration | None = None,
     ) -> None:
         """Build the environment.
 
@@ -111,6 +139,11 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
             ticks_per_step: Core ticks of 1/rate_hz per env step (>= 1).
             episode_s: Sim seconds to truncation (> 0).
             render_mode: None (nothing is rendered).
+            base_acceleration: The crane base's acceleration (world, m/s^2, core/base.py): a
+                constant (ax, ay, az), held from the first tick, or base_acceleration(t) -> (ax, ay, az)
+                of the sim time t at each tick's start (s), held over the tick; None: a base that
+                only the parameters' sea state and tilt (base.*) move. The observation's swing is
+                then the rope's from the moved boom tip (world frame).
 
         Raises:
             ParameterError: A bad parameter, joint, spec or setting.
@@ -137,7 +170,10 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.episode_s = float(episode_s)
         self.wind = wind_spec(wind)
         self.random_turbulence = bool(random_turbulence)
+        self.base_acceleration = base_acceleration_source(base_acceleration)
         p = self.params
+        self._moving_base = self.base_acceleration is not None or sea_state(p)[B_ON] != 0.0
+        """Whether the observation carries the boom tip on the moving base (else the fixed base's arithmetic)."""
         self._indices = [JOINT_NAMES.index(j) for j in self.joints]
         vmax = np.array([p.crane.limits[j].max_velocity for j in self._indices])
         self.action_space = gym.spaces.Box(-vmax, vmax, dtype=np.float64)
@@ -165,6 +201,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         return held_wind(spec, ticks, duration=self.episode_s, wind_direction=self.params.inputs.wind_direction)
 
     def _observe(self) -> np.ndarray:
+        if self._moving_base:
+            self._args[A_BASE:A_BASE + BASE_SIZE] = self.simulation.base_block()
         y = self.simulation.state
         q, qd = self.simulation.joints
         out = np.empty(OBSERVATION_SIZE)
@@ -190,6 +228,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         self.episode_wind = spec
         self._winds = self.wind_schedule(spec)
         self.simulation.reset()
+        if isinstance(self.base_acceleration, tuple):
+            self.simulation.set_base_acceleration(self.base_acceleration)  # held: no timeout
         self._step = 0
         self._set_wind(0)
         return self._observe(), self._info()
@@ -199,8 +239,12 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         act = np.asarray(action, dtype=np.float64).reshape(len(self._indices))
         sim = self.simulation
         base = self._step * self.ticks_per_step
+        accel = self.base_acceleration if callable(self.base_acceleration) else None
         for k in range(self.ticks_per_step):
             self._set_wind(base + k)
+            if accel is not None:
+                a = accel(sim.time_ns * 1e-9)
+                sim.set_base_acceleration((float(a[0]), float(a[1]), float(a[2])))
             for j, v in zip(self._indices, act.tolist()):
                 sim.command_velocity(j, v)
             sim.advance()

@@ -4,6 +4,9 @@ Sub-environment i behaves exactly as CraneWindEnv reset with seed + i (gymnasium
 a seeded vector reset): the same wind, the same ticks, the same numbers. Autoreset is gymnasium's
 next-step mode: the step after an episode ends resets that sub-environment (its action unused,
 reward 0).
+
+The batch has no moving base (core.batch): a base_acceleration, and parameters with a sea state or a
+tilt (base.*), are refused with a ParameterError; CraneWindEnv (or vectorization_mode='sync') takes them.
 """
 
 from __future__ import annotations
@@ -17,12 +20,12 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from ...core import SimParams
+from ...core import ParameterError, SimParams
 from ...core.batch import Batch
 from ...core.kernel import WIND
 from ...core.load import CENTRE_OF_MASS
 from ...scenarios.wind_spec import WindSpec
-from .crane_wind import CraneWindEnv, Reward, reseeded
+from .crane_wind import BaseAcceleration, CraneWindEnv, Reward, reseeded
 
 
 class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
@@ -45,8 +48,18 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         ticks_per_step: int = 5,
         episode_s: float = 30.0,
         render_mode: str | None = None,
+        base_acceleration: BaseAcceleration | None = None,
     ) -> None:
-        """Build num_envs sub-environments (see CraneWindEnv for the arguments)."""
+        """Build num_envs sub-environments (see CraneWindEnv for the arguments).
+
+        Raises:
+            ParameterError: As CraneWindEnv; or a moving base (base_acceleration, a sea state or a
+                tilt), which the batch does not support.
+        """
+        if base_acceleration is not None:
+            msg = ('the vector env does not support a moving base (base_acceleration): its batch has no base; '
+                   "use CraneWindEnv or gymnasium.make_vec(..., vectorization_mode='sync')")
+            raise ParameterError(msg)
         self.env = CraneWindEnv(
             params=params, param_files=param_files, overrides=overrides, joints=joints, wind=wind,
             random_turbulence=random_turbulence, reward=reward, target_slew=target_slew,
