@@ -316,6 +316,11 @@ def to_lift_params(values: Mapping[str, Any]) -> safety.LiftParams:
     )
 
 
+def _default_addition(name: str, value: Any) -> bool:
+    spec = SPECS.get(name)
+    return spec is not None and spec.addition and value == spec.default
+
+
 def _as_written(name: str, value: Any) -> Any:
     spec = SPECS.get(name)
     return list(value) if spec is not None and spec.kind.endswith('_array') else value
@@ -325,7 +330,7 @@ def dump_param_file(values: Mapping[str, Any]) -> str:
     """Return values as a ROS 2 parameter file for this node (flat dotted names, sorted).
 
     A parameter of the schema is written as its type says (an array as a list, also from a tuple);
-    others (qos_overrides.*, use_sim_time) as given.
+    others (qos_overrides.*, use_sim_time) as given. A model addition at its default (off) is left out.
     """
-    params = {k: _as_written(k, values[k]) for k in sorted(values)}
+    params = {k: _as_written(k, values[k]) for k in sorted(values) if not _default_addition(k, values[k])}
     return yaml.safe_dump({f'/**/{NODE_NAME}': {'ros__parameters': params}}, sort_keys=False)

@@ -15,6 +15,10 @@ wind_x, wind_y, wind_z (world, m/s). Outputs: the load's centre of mass x, y, z 
 rope angles and the chosen joints' positions. D is zero. All are deviations from the operating
 point (x0, u0, y0 of the model).
 
+With a hook block (hook.mass > 0, core/hook.py) the swing states are HOOK_SWING_STATES: the rope's
+angles theta_x, theta_y (tip to hook), the sling's sling_x, sling_y (hook to the load's hook point, the
+same convention), the load's rotation, and their rates; inputs and outputs as above.
+
 The rigid rope's constraint is exact in these coordinates (the hook stays on the sphere of radius
 chi about the tip), so the model has no constraint-drift modes. A joint that is not chosen stays at
 its operating-point position. The drag's projected area has a kink where a box face lies along
@@ -46,6 +50,12 @@ SWING_STATES: tuple[str, ...] = (
     'theta_x', 'theta_y', 'rot_x', 'rot_y', 'rot_z',
     'theta_x_rate', 'theta_y_rate', 'omega_x', 'omega_y', 'omega_z',
 )
+HOOK_SWING_STATES: tuple[str, ...] = (
+    'theta_x', 'theta_y', 'sling_x', 'sling_y', 'rot_x', 'rot_y', 'rot_z',
+    'theta_x_rate', 'theta_y_rate', 'sling_x_rate', 'sling_y_rate', 'omega_x', 'omega_y', 'omega_z',
+)
+"""The swing states with a hook block (hook.mass > 0): the rope's angles (tip to hook), the sling's
+(hook to the load's hook point, the same convention), the load's rotation, and their rates."""
 RELATIVE_STEP = 1e-6
 """Central-difference step, relative to max(1, |value|) of each state and input."""
 EQUILIBRIUM_TOLERANCE = 1e-9
@@ -117,6 +127,13 @@ def _inverse_right_jacobian(r: np.ndarray, w: np.ndarray) -> np.ndarray:
 class _Coordinates:
     """The map from minimal coordinates to the core's state, and the right-hand side in them."""
 
+    SWING: tuple[str, ...] = SWING_STATES
+    ROT = slice(2, 5)
+    UNKNOWNS: tuple[int, ...] = (0, 1, 2, 3)
+    """The equilibrium's unknowns: the rope angles and the tilt (yaw is neutral)."""
+    RESIDUALS: tuple[int, ...] = (5, 6, 7, 8)
+    """The accelerations that vanish there."""
+
     def __init__(self, params: SimParams, op: OperatingPoint, joints: tuple[int, ...]) -> None:
         self.params = params
         self.joints = joints
@@ -129,13 +146,14 @@ class _Coordinates:
         self.wind0 = np.array(op.wind, dtype=float)
         # The reference orientation: the initial yaw (Phi) of the parameters, level.
         self.q_eq: tuple[float, float, float, float] = axis_angle_quat(2, params.initial.bryant_angles[2])
-        self.n = len(SWING_STATES) + 2 * len(joints)
+        self.n = len(self.SWING) + 2 * len(joints)
 
     def joint_state(self, x: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, qd, qdd = self.q0.copy(), np.zeros(4), np.zeros(4)
+        at = len(self.SWING)
         for k, j in enumerate(self.joints):
-            q[j] = x[10 + 2 * k]
-            qd[j] = x[11 + 2 * k]
+            q[j] = x[at + 2 * k]
+            qd[j] = x[at + 1 + 2 * k]
             qdd[j] = u[k]
         return q, qd, qdd
 
@@ -190,6 +208,71 @@ class _Coordinates:
         return np.concatenate((y[0:3], x[0:2], [q[j] for j in self.joints]))
 
 
+class _HookCoordinates(_Coordinates):
+    """Minimal coordinates with a hook block: the rope's and the sling's angles, the load's rotation (core/hook.py)."""
+
+    SWING = HOOK_SWING_STATES
+    ROT = slice(4, 7)
+    UNKNOWNS = (0, 1, 2, 3, 4, 5)
+    RESIDUALS = (7, 8, 9, 10, 11, 12)
+
+    def full_state(self, x: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> tuple:
+        """Return the core's state y (19) and the kinematics of the rope's and the sling's ends."""
+        crane = self.params.crane
+        tip, tip_v, tip_a = (np.array(v) for v in boom_tip(
+            tuple(q), tuple(qd), tuple(qdd), crane.pivot_radius, crane.pivot_height))
+        u1, du1_x, du1_y = (np.array(v) for v in rope_direction(x[0], x[1]))
+        u2, du2_x, du2_y = (np.array(v) for v in rope_direction(x[2], x[3]))
+        sling = self.params.hook.sling_length
+        hook = tip + q[3] * u1
+        hook_v = tip_v + qd[3] * u1 + q[3] * (du1_x * x[7] + du1_y * x[8])
+        point = hook + sling * u2
+        point_v = hook_v + sling * (du2_x * x[9] + du2_y * x[10])
+        quat = quat_multiply(self.q_eq, _exp_quat(x[4:7]))
+        r = np.array(quat_to_matrix(quat))
+        w = x[11:14]
+        y = np.empty(19)
+        y[0:3] = point - r @ self.hook
+        y[3:6] = point_v - r @ _cross(w, self.hook)
+        y[6:10] = quat
+        y[10:13] = w
+        y[13:16] = hook
+        y[16:19] = hook_v
+        return y, r, tip, tip_v, tip_a, hook, hook_v, point, point_v
+
+    def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Return x' for minimal state x and inputs u (joint accelerations, wind)."""
+        q, qd, qdd = self.joint_state(x, u)
+        y, r, tip, tip_v, tip_a, hook, hook_v, point, point_v = self.full_state(x, q, qd, qdd)
+        args = self.args.copy()
+        args[JOINTS[0]] = q
+        args[JOINTS[1]] = qd
+        args[JOINTS[2]] = qdd
+        args[WIND] = u[len(self.joints):len(self.joints) + 3]
+        dy = piece_rhs(0.0, y, args)
+        w = x[11:14]
+        w_dot = dy[10:13]
+        hook_a = dy[16:19]
+        point_a = dy[3:6] + r @ _cross(w_dot, self.hook) + r @ _cross(w, _cross(w, self.hook))
+        *_, tx_dd, ty_dd = rope_angles(tuple(hook - tip), tuple(hook_v - tip_v), tuple(hook_a - tip_a))
+        *_, sx_dd, sy_dd = rope_angles(tuple(point - hook), tuple(point_v - hook_v), tuple(point_a - hook_a))
+        out = np.empty(self.n)
+        out[0:4] = x[7:11]
+        out[4:7] = _inverse_right_jacobian(x[4:7], w)
+        out[7:11] = (tx_dd, ty_dd, sx_dd, sy_dd)
+        out[11:14] = w_dot
+        at = len(self.SWING)
+        for k in range(len(self.joints)):
+            out[at + 2 * k] = x[at + 1 + 2 * k]
+            out[at + 1 + 2 * k] = u[k]
+        return out
+
+    def outputs(self, x: np.ndarray) -> np.ndarray:
+        q, qd, qdd = self.joint_state(x, np.zeros(len(self.joints)))
+        y = self.full_state(x, q, qd, qdd)[0]
+        return np.concatenate((y[0:3], x[0:2], [q[j] for j in self.joints]))
+
+
 def _jacobian(f, x: np.ndarray) -> np.ndarray:
     columns = []
     for i in range(x.size):
@@ -204,16 +287,17 @@ def _equilibrium(coords: _Coordinates, u0: np.ndarray) -> np.ndarray:
     """Return the minimal state at rest where the load hangs still (rope angles and tilt solved for)."""
     x = np.zeros(coords.n)
     for k, j in enumerate(coords.joints):
-        x[10 + 2 * k] = coords.q0[j]
+        x[len(coords.SWING) + 2 * k] = coords.q0[j]
+    unknowns = list(coords.UNKNOWNS)
+    residuals = list(coords.RESIDUALS)
 
     def residual(z: np.ndarray) -> np.ndarray:
-        x[0:2] = z[0:2]
-        x[2:4] = z[2:4]
+        x[unknowns] = z
         f = coords.rhs(x, u0)
-        return np.array((f[5], f[6], f[7], f[8]))
+        return f[residuals]
 
     # The tilt of the body is about the horizontal axes; yaw is neutral (no restoring torque).
-    sol = root(residual, np.zeros(4), method='hybr', options={'xtol': 1e-14})
+    sol = root(residual, np.zeros(len(unknowns)), method='hybr', options={'xtol': 1e-14})
     residual(sol.x)
     worst = float(np.max(np.abs(coords.rhs(x, u0))))
     if not worst <= EQUILIBRIUM_TOLERANCE:
@@ -244,7 +328,7 @@ def linearize(
     except InputError as exc:
         raise ParameterError(str(exc)) from None
     op = operating_point or OperatingPoint()
-    coords = _Coordinates(params, op, indices)
+    coords = (_HookCoordinates if params.hook.enabled else _Coordinates)(params, op, indices)
     nj = len(indices)
     u0 = np.concatenate((np.zeros(nj), coords.wind0))
     x0 = _equilibrium(coords, u0)
@@ -252,10 +336,10 @@ def linearize(
     b = _jacobian(lambda u: coords.rhs(x0, u), u0)
     c = _jacobian(coords.outputs, x0)
     names = [JOINT_NAMES[j] for j in indices]
-    states = (*SWING_STATES, *(s for n in names for s in (n, f'{n}_rate')))
+    states = (*coords.SWING, *(s for n in names for s in (n, f'{n}_rate')))
     inputs = (*(f'{n}_acceleration' for n in names), 'wind_x', 'wind_y', 'wind_z')
     outputs = ('x', 'y', 'z', 'theta_x', 'theta_y', *names)
-    r = quat_multiply(coords.q_eq, _exp_quat(x0[2:5]))
+    r = quat_multiply(coords.q_eq, _exp_quat(x0[coords.ROT]))
     return LinearModel(
         A=a, B=b, C=c, D=np.zeros((c.shape[0], b.shape[1])), states=states, inputs=inputs, outputs=outputs,
         x0=x0, u0=u0, y0=coords.outputs(x0), orientation=r,
@@ -287,6 +371,9 @@ def minimal_state(
         joints: The joints the model was made with.
         turn: Turn the state with the slew (see above).
     """
+    if model.states[:len(HOOK_SWING_STATES)] == HOOK_SWING_STATES:
+        msg = 'minimal_state takes a model without a hook block (hook.mass = 0)'
+        raise ParameterError(msg)
     crane = params.crane
     q = np.asarray(joint_positions, dtype=float).copy()
     qd = np.asarray(joint_velocities, dtype=float)

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..errors import DivergenceError, InputError
+from ..errors import DivergenceError, InputError, ParameterError
 from .actuator import HOLD, VELOCITY
 from .aero import profile_factor
 from .crane import boom_tip
@@ -127,10 +127,14 @@ class Batch:
 
         Raises:
             InputError: n < 1 or an unknown joint.
+            ParameterError: A hook block (hook.mass > 0): a batch carries the state without one.
         """
         if n < 1:
             msg = f'a batch needs at least one simulation, got {n}'
             raise InputError(msg)
+        if params.hook.enabled:
+            msg = f'a batch runs without a hook block, got hook.mass = {params.hook.mass!r} kg'
+            raise ParameterError(msg)
         self.params = params
         self.joints = tuple(joint_index(j) for j in joints)
         self._template = Simulation(params)

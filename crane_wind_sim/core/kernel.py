@@ -31,8 +31,9 @@ from .actuator import (
 )
 from .aero import profile_factor
 from .crane import boom_tip
+from .hook import HOOKED_STATE_SIZE, hook_derivatives, hook_project
 from .jit import jit
-from .load import C_EXPONENT, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, derivatives, project
+from .load import C_EXPONENT, C_HOOK_MASS, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, derivatives, project
 from .params import SimParams
 from .rotation import matrix_to_bryant, quat_to_matrix, to_body
 from .snapshot import FLOAT_OFFSET, TICK_FLOATS
@@ -72,6 +73,8 @@ R_AREA = FLOAT_OFFSET['effective_area'][0]
 R_CONSTRAINT = FLOAT_OFFSET['constraint_error'][0]
 R_SLACK = FLOAT_OFFSET['slack'][0]
 R_BODY_VELOCITY = FLOAT_OFFSET['body_velocity'][0]
+R_HOOK_STATE = FLOAT_OFFSET['hook_state'][0]
+R_SLING_TENSION = FLOAT_OFFSET['sling_tension'][0]
 
 # setup: the tick length, error control and step budget, the divergence guard, the geometry.
 U_DT, U_RTOL, U_ATOL, U_MAX_STEPS, U_MASS, U_JX, U_JY, U_JZ, U_BOUND = range(9)
@@ -131,6 +134,8 @@ def piece_rhs(t: float, y: np.ndarray, args: np.ndarray) -> np.ndarray:
     ends = (tip[0], tip[1], tip[2], tip_v[0], tip_v[1], tip_v[2], tip_a[0], tip_a[1], tip_a[2], q[3], qd[3], a3)
     k = tip_reading_scale(tip[2], args) if args[A_TIP] != 0.0 else 1.0
     wind = (k * args[A_WIND], k * args[A_WIND + 1], k * args[A_WIND + 2])
+    if args[C_HOOK_MASS] > 0.0:  # a hook block (hook.py): state of 19
+        return hook_derivatives(y, args, ends, wind)[0]  # type: ignore[arg-type]
     return derivatives(y, args, ends, wind)[0]  # type: ignore[arg-type]  # the compiled kernel takes tuples
 
 
@@ -243,7 +248,7 @@ def tick(
     ends[9] = x[3]
     ends[10] = v[3]
     ends[11] = a[3]
-    y = project(y, args, ends)
+    y = hook_project(y, args, ends) if args[C_HOOK_MASS] > 0.0 else project(y, args, ends)
     return y, x, v, a, h, pieces, accepted, rejected, evals, 0, dt, 0.0, 0.0
 
 
@@ -284,7 +289,13 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     scale = tip_reading_scale(tip[2], consts) if setup[U_TIP] != 0.0 else 1.0
     for i in range(3):
         wind[i] = scale * rec[R_APPLIED_WIND + i] if setup[U_TIP] != 0.0 else rec[R_APPLIED_WIND + i]
-    _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
+    sling = 0.0
+    if consts[C_HOOK_MASS] > 0.0:
+        y = rec[R_STATE:R_STATE + HOOKED_STATE_SIZE]
+        _, tension, u, air, force, area, dist, sling = hook_derivatives(y, consts, ends, wind)
+    else:
+        _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
+    rec[R_SLING_TENSION] = sling
     for i in range(3):
         rec[R_ROPE_FORCE + i] = -tension * u[i]
         rec[R_HOOK + i] = tip[i] + dist * u[i]
@@ -300,6 +311,7 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     rec[R_AREA] = area
     rec[R_CONSTRAINT] = dist - ends[9]
     slack = tension < 0.0 if setup[U_RIGID] != 0.0 else dist <= ends[9]
+    slack = slack or sling < 0.0
     rec[R_SLACK] = 1.0 if slack else 0.0
     b0, b1, b2 = to_body(r, y[3], y[4], y[5])  # the velocity in the load's frame
     rec[R_BODY_VELOCITY] = b0
@@ -335,14 +347,15 @@ def run(
         fills: (n,) whether to fill tick k's record.
         limits, args: As tick()'s (args' wind is set per tick); consts: the load model's.
         setup: Layout U_*; out: layout O_* (written).
-        records: (n, TICK_FLOATS), written; failed: (13,) the failing tick's state.
+        records: (n, TICK_FLOATS), written; failed: (19,) the failing tick's state (13 without a hook block).
 
     Returns:
         0 (every tick done), a stepper status (out's O_T, O_H, O_ERR say where) or DIVERGED.
         out[O_NOT_FINITE] is the first tick whose filled record holds a non-finite number, or -1.
     """
     n = winds.shape[0]
-    y = start[R_STATE:R_STATE + STATE_SIZE]  # read only: tick() makes new arrays
+    size = HOOKED_STATE_SIZE if consts[C_HOOK_MASS] > 0.0 else STATE_SIZE
+    y = start[R_STATE:R_STATE + size]  # read only: tick() makes new arrays
     q = start[R_Q:R_Q + 4]
     qd = start[R_QD:R_QD + 4]
     h = start[R_STEP]
@@ -361,16 +374,18 @@ def run(
         out[O_DONE] = k
         out[O_TOTAL] = total
         if status != 0:
-            failed[:] = y_new
+            failed[:size] = y_new
             out[O_T] = t_at
             out[O_H] = h_at
             out[O_ERR] = err
             return status
         if not state_ok(y_new, setup[U_MASS], setup[U_JX], setup[U_JY], setup[U_JZ], setup[U_BOUND]):
-            failed[:] = y_new
+            failed[:size] = y_new
             return DIVERGED
         rec = records[k]
-        rec[R_STATE:R_STATE + STATE_SIZE] = y_new
+        rec[R_STATE:R_STATE + size] = y_new
+        if size == STATE_SIZE:
+            rec[R_HOOK_STATE:R_HOOK_STATE + 6] = 0.0
         rec[R_Q:R_Q + 4] = x
         rec[R_QD:R_QD + 4] = v
         rec[R_QDD:R_QDD + 4] = a
@@ -387,4 +402,4 @@ def run(
     return 0
 
 
-assert TICK_FLOATS > R_BODY_VELOCITY + 2
+assert TICK_FLOATS > R_SLING_TENSION and R_HOOK_STATE == R_STATE + STATE_SIZE  # one state of 19 floats

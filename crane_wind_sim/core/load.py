@@ -4,7 +4,10 @@ State vector y (13): centre of mass p (world, m), its velocity v (world, m/s), o
 (unit quaternion w, x, y, z, body to world) and angular velocity omega (body frame, rad/s).
 
 derivatives() is the one implementation of the right-hand side; it works on flat float arrays so
-that numba can compile it (see jit.py). LoadModel packs the parameters for it.
+that numba can compile it (see jit.py). LoadModel packs the parameters for it. With the wind on
+the rope (rope.diameter, rope.drag_coefficient), the share of its drag that the rope's lower end
+carries (rope_drag.py) acts at the hook point, a force and a torque. With a hook block (hook.mass > 0)
+the kernel takes hook.py's model instead.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import numpy as np
 from .aero import drag_force, profile_factor
 from .jit import jit
 from .params import SimParams
+from .rope_drag import rope_drag
 from .rotation import Mat3, quat_to_matrix
 
 Vec3 = tuple[float, float, float]
@@ -28,7 +32,10 @@ CENTRE_OF_MASS = slice(0, 3)
 # Layout of the constants array.
 C_MASS, C_JX, C_JY, C_JZ, C_HX, C_HY, C_HZ, C_A, C_B, C_C = range(10)
 C_CD, C_RHO, C_RELATIVE, C_PROFILE, C_ZA, C_EXPONENT, C_G, C_RIGID, C_EA, C_DAMPING = range(10, 20)
-N_CONSTS = 20
+# The additions, off at 0 (hook.py, rope_drag.py): hook block mass and drag area C_D A, sling length,
+# the rope's drag coefficient times its diameter.
+C_HOOK_MASS, C_HOOK_AREA, C_SLING, C_ROPE_DRAG = range(20, 24)
+N_CONSTS = 24
 
 # Layout of the rope-ends array: tip (3), tip velocity (3), tip acceleration (3), chi, chi', chi''.
 ENDS_SIZE = 12
@@ -149,15 +156,24 @@ def derivatives(
     s = _cross(h, _mul_t(r, u))
     a1 = (-s[0] / jx, -s[1] / jy, -s[2] / jz)
     g = c[C_G]
+    ext = force
+    if c[C_ROPE_DRAG] != 0.0:  # the wind on the rope, its lower end's share at the hook point (rope_drag.py)
+        low, _ = rope_drag(tip, tip_v, (tip[0] + d[0], tip[1] + d[1], tip[2] + d[2]),
+                           (tip_v[0] + dd[0], tip_v[1] + dd[1], tip_v[2] + dd[2]), wind,
+                           0.5 * c[C_RHO] * c[C_ROPE_DRAG], c[C_RELATIVE] != 0.0, c[C_PROFILE] != 0.0,
+                           c[C_ZA], c[C_EXPONENT])
+        ext = (force[0] + low[0], force[1] + low[1], force[2] + low[2])
+        tau = _cross(h, _mul_t(r, low))
+        a0 = (a0[0] + tau[0] / jx, a0[1] + tau[1] / jy, a0[2] + tau[2] / jz)
 
     if c[C_RIGID] != 0.0:
         # d'' = D0 + T D1; the constraint d.d'' + |d'|^2 = chi chi'' + chi'^2 fixes T.
         c0 = _mul(r, _cross(a0, h))
         cc = _mul(r, _cross(omega, w_h))
         d0 = (
-            force[0] / m + c0[0] + cc[0] - ends[6],
-            force[1] / m + c0[1] + cc[1] - ends[7],
-            -g + force[2] / m + c0[2] + cc[2] - ends[8],
+            ext[0] / m + c0[0] + cc[0] - ends[6],
+            ext[1] / m + c0[1] + cc[1] - ends[7],
+            -g + ext[2] / m + c0[2] + cc[2] - ends[8],
         )
         c1 = _mul(r, _cross(a1, h))
         d1 = (-u[0] / m + c1[0], -u[1] / m + c1[1], -u[2] / m + c1[2])
@@ -174,9 +190,9 @@ def derivatives(
     dy[0] = vx
     dy[1] = vy
     dy[2] = vz
-    dy[3] = (force[0] - tension * u[0]) / m
-    dy[4] = (force[1] - tension * u[1]) / m
-    dy[5] = (force[2] - tension * u[2]) / m - g
+    dy[3] = (ext[0] - tension * u[0]) / m
+    dy[4] = (ext[1] - tension * u[1]) / m
+    dy[5] = (ext[2] - tension * u[2]) / m - g
     dy[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
     dy[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
     dy[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
@@ -243,6 +259,10 @@ class LoadModel:
         c[C_RIGID] = float(params.rope.model == 'rigid')
         c[C_EA] = params.rope.stiffness
         c[C_DAMPING] = params.rope.damping
+        c[C_HOOK_MASS] = params.hook.mass
+        c[C_HOOK_AREA] = params.hook.drag_area
+        c[C_SLING] = params.hook.sling_length
+        c[C_ROPE_DRAG] = params.rope.drag_coefficient * params.rope.diameter
         self.consts = c
         self.mass = load.mass
         self.inertia: Vec3 = load.principal_inertia

@@ -17,8 +17,8 @@ from .schema import CORE_DEFAULTS as _D
 from .schema import JOINT_NAMES, AnemometerMount, RopeModel, StalePolicy, WindProfile, check_fields
 
 __all__ = [
-    'JOINT_NAMES', 'AeroParams', 'CraneParams', 'InitialParams', 'InputParams', 'IntegratorParams',
-    'JointLimits', 'LoadParams', 'RopeParams', 'SimParams',
+    'JOINT_NAMES', 'AeroParams', 'CraneParams', 'HookParams', 'InitialParams', 'InputParams',
+    'IntegratorParams', 'JointLimits', 'LoadParams', 'RopeParams', 'SimParams',
 ]
 
 Vec3 = tuple[float, float, float]
@@ -87,15 +87,47 @@ class RopeParams:
         model: 'rigid' (inextensible, tension solved as a constraint force) or 'elastic'.
         stiffness: Axial stiffness EA of the elastic rope, N.
         damping: Axial damping of the elastic rope, N s/m (acts only while taut).
+        diameter: Diameter for the wind drag on the rope, m (0: none).
+        drag_coefficient: Drag coefficient of the rope across the wind (0: none).
     """
 
     length: float = _D['rope.length']
     model: RopeModel = _D['rope.model']
     stiffness: float = _D['rope.stiffness']
     damping: float = _D['rope.damping']
+    diameter: float = _D['rope.diameter']
+    drag_coefficient: float = _D['rope.drag_coefficient']
 
     def __post_init__(self) -> None:
         check_fields(self, 'rope')
+
+    @property
+    def drag(self) -> bool:
+        """Tell whether the wind acts on the rope."""
+        return self.diameter > 0.0 and self.drag_coefficient > 0.0
+
+
+@dataclass(frozen=True)
+class HookParams:
+    """The hook block between the rope and the sling (core/hook.py).
+
+    Attributes:
+        mass: Mass of the hook block, kg; 0: no hook block, the rope holds the load directly.
+        drag_area: Its drag area C_D A, m^2.
+        sling_length: The sling from the hook to the load's hook point, m.
+    """
+
+    mass: float = _D['hook.mass']
+    drag_area: float = _D['hook.drag_area']
+    sling_length: float = _D['hook.sling_length']
+
+    def __post_init__(self) -> None:
+        check_fields(self, 'hook')
+
+    @property
+    def enabled(self) -> bool:
+        """Tell whether there is a hook block."""
+        return self.mass > 0.0
 
 
 @dataclass(frozen=True)
@@ -271,6 +303,7 @@ class SimParams:
 
     load: LoadParams = field(default_factory=LoadParams)
     rope: RopeParams = field(default_factory=RopeParams)
+    hook: HookParams = field(default_factory=HookParams)
     aero: AeroParams = field(default_factory=AeroParams)
     crane: CraneParams = field(default_factory=CraneParams)
     initial: InitialParams = field(default_factory=InitialParams)

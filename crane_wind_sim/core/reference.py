@@ -95,6 +95,7 @@ def _span(field: str) -> slice:
     return slice(first, first + n)
 
 
+_HOOK_STATE = _span('hook_state')
 _STATE, _Q, _QD, _QDD, _WIND = (_span(f) for f in ('state', 'joint_positions', 'joint_velocities',
                                                     'joint_accelerations', 'applied_wind'))
 _STEP = FLOAT_OFFSET['step'][0]
@@ -116,10 +117,11 @@ def run(integrate: Integrator, params: SimParams, model: LoadModel, start: np.nd
             values[k].tolist(), args)
         out[O_TOTAL] += evals
         if not state_ok(y, mass, jx, jy, jz, bound):
-            failed[:] = y
+            failed[:y.size] = y
             return DIVERGED
         rec = records[k]
         rec[_STATE], rec[_Q], rec[_QD], rec[_QDD], rec[_STEP], rec[_WIND] = y, q, qd, acc, h_next, winds[k]
+        rec[_HOOK_STATE] = 0.0  # no hook block here (Simulation refuses one)
         if fills[k] and not fill(rec, model.consts, setup) and out[O_NOT_FINITE] < 0:
             out[O_NOT_FINITE] = k
         out[O_PIECES], out[O_ACCEPTED], out[O_REJECTED], out[O_EVALS] = pieces, accepted, rejected, evals

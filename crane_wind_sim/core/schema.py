@@ -92,6 +92,9 @@ class ParamSpec:
     """Where the core takes it: an attribute path of SimParams ('aero.air_density'); None: not the core's."""
     convert: Callable[[Mapping[str, Any]], Any] | None = None
     """The core's value from all parameter values, where it is not the parameter's own value."""
+    addition: bool = False
+    """Of a model addition that is off by default: parameter files written of values leave it out at its
+    default (config.dump_param_file), so that a run without the addition writes what it wrote before."""
 
     def core_value(self, values: Mapping[str, Any]) -> Any:
         """Return what the core takes of values (flat parameter values): arrays as tuples, [] as None if optional."""
@@ -231,6 +234,22 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               target='rope.stiffness'),
     ParamSpec(name='rope.damping', kind='double', default=1.0e5, unit='N s/m', read_only=True,
               description='Elastic rope axial damping, N s/m.', low=0.0, high=1.0e9, target='rope.damping'),
+    ParamSpec(name='rope.diameter', kind='double', default=0.0, unit='m', read_only=True,
+              description='Rope diameter for the wind drag on the rope, m; 0 = no drag on the rope.',
+              low=0.0, high=1.0, addition=True, target='rope.diameter'),
+    ParamSpec(name='rope.drag_coefficient', kind='double', default=0.0,
+              description='Drag coefficient of the rope as a cylinder across the wind; 0 = no drag on the rope.',
+              low=0.0, high=10.0, addition=True, target='rope.drag_coefficient'),
+    ParamSpec(name='hook.mass', kind='double', default=0.0, unit='kg', read_only=True,
+              description='Mass of the hook block between the rope and the sling, kg; 0 = no hook block '
+                          '(the rope holds the load directly).', low=0.0, high=1.0e6, addition=True,
+              target='hook.mass'),
+    ParamSpec(name='hook.size', kind='double', default=0.0, unit='m^2', read_only=True,
+              description='Drag area C_D A of the hook block, m^2 (0 = no drag on it).',
+              low=0.0, high=100.0, addition=True, target='hook.drag_area'),
+    ParamSpec(name='sling.length', kind='double', default=1.0, unit='m', read_only=True,
+              description="Sling length from the hook to the load's hook point, m (with a hook block).",
+              low=0.0, high=1.0e3, low_open=True, addition=True, target='hook.sling_length'),
     ParamSpec(name='air.density', kind='double', default=1.225, unit='kg/m^3',
               description='Air density, kg/m^3.', low=0.0, high=10.0, target='aero.air_density'),
     ParamSpec(name='aero.relative_velocity', kind='bool', default=False,

@@ -13,11 +13,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..errors import InputError, IntegrationError
+from ..errors import InputError, IntegrationError, ParameterError
 from .actuator import POSITION, VELOCITY
 from .aero import profile_factor
 from .crane import boom_tip
 from .divergence import check_state, kinetic_energy_bound
+from .hook import HOOKED_STATE_SIZE, hook_project, hooked_state
 from .inputs import ABSURD_WIND, Applied, HeldInputs, Inputs, InputStatus, check_finite, joint_index
 from .kernel import DIVERGED, MIN_TIP_HEIGHT, O_DONE, OUT_SIZE, Outcome, fill, fill_rows, piece_args, run, setup
 from .load import STATE_SIZE, LoadModel, RopeEnds
@@ -80,6 +81,9 @@ class Simulation:
             integrator: What integrates each piece of a tick; stepper.integrate (DOPRI5, the
                 compiled kernel) unless a reference integrator is wanted (reference.py).
         """
+        if integrator is not integrate and params.hook.enabled:
+            msg = f'the reference integrators run without a hook block, got hook.mass = {params.hook.mass!r} kg'
+            raise ParameterError(msg)
         self._integrate = integrator
         self._rec = empty_records(1)[0]
         self.set_params(params)
@@ -135,7 +139,7 @@ class Simulation:
         self._setup = setup(params, self._model, self._energy_bound)
         self._args = piece_args(params, self._model.consts)
         self._out = np.zeros(OUT_SIZE)
-        self._failed = np.empty(STATE_SIZE)
+        self._failed = np.empty(HOOKED_STATE_SIZE)
         self._one: tuple[Applied, np.ndarray, np.ndarray, np.ndarray] | None = None
         """The arrays of one tick's applied inputs, kept while the same Applied comes again."""
         self._applied_cache: tuple[int, int, int | None, Applied] | None = None
@@ -170,7 +174,14 @@ class Simulation:
         y[10:13] = p.initial.angular_velocity
         self._rec = empty_records(1)[0]
         rec = records(self._rec)
-        rec['state'] = self._model.project(y, ends)
+        if p.hook.enabled:  # the hook where the rope ends, the sling on along the rope (hook.py)
+            full = hooked_state(y, hook, rope, p.hook.sling_length, h)  # type: ignore[arg-type]
+            full = hook_project(full, self._model.consts, ends.as_array())
+            rec['state'] = full[:STATE_SIZE]
+            rec['hook_state'] = full[STATE_SIZE:]
+        else:
+            rec['state'] = self._model.project(y, ends)
+            rec['hook_state'] = 0.0
         rec['joint_positions'] = q
         rec['joint_velocities'] = rec['joint_accelerations'] = rec['step'] = rec['applied_wind'] = 0.0
 
@@ -393,8 +404,8 @@ class Simulation:
         if status != 0:
             time_s = self._time_ns * 1e-9
             if status == DIVERGED:
-                check_state(self._failed, self._params.load.mass, self._model.inertia, self._energy_bound,
-                            (self._time_ns + dt_ns) * 1e-9)
+                check_state(self._failed[:STATE_SIZE], self._params.load.mass, self._model.inertia,
+                            self._energy_bound, (self._time_ns + dt_ns) * 1e-9)
             else:
                 check(status, time_s + o.t, o.h, o.error_ratio, self._params.integrator.max_steps_per_tick)
             msg = f'tick status {status} at t = {time_s:.9g} s'  # what check and check_state raise for

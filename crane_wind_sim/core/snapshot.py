@@ -4,7 +4,9 @@ A TICK record holds the state the kernel carries from tick to tick (the load's s
 joints, the integrator's next step), the inputs that acted over the tick, and what follows from
 them (tension, rope force, hook, boom tip, wind and its force, Bryant angles, ...). The load's
 position, velocity, orientation and angular velocity are named views into its state vector, so the
-state is held once. All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
+state is held once. With a hook block (core/hook.py) its position and velocity follow the load's
+state vector (hook_state, zero without one), so that the two are one state of 19 floats; the sling's
+tension is sling_tension (zero without one). All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
 float array, which the compiled kernel fills by the offsets FLOAT_OFFSET gives (kernel.py) and the
 CDR packers read by field name (cdr.py). Outside the kernel, fields are read by name:
 ``records['tension']``, or as a Snapshot.
@@ -22,6 +24,7 @@ Vec3 = tuple[float, float, float]
 
 _STORED: tuple[tuple[str, int], ...] = (
     ('state', STATE_SIZE),
+    ('hook_state', 6),
     ('joint_positions', 4),
     ('joint_velocities', 4),
     ('joint_accelerations', 4),
@@ -38,13 +41,15 @@ _STORED: tuple[tuple[str, int], ...] = (
     ('constraint_error', 1),
     ('slack', 1),
     ('body_velocity', 3),
+    ('sling_tension', 1),
 )
 """The record's fields in memory order, with their number of floats."""
 
 _STATE_VIEWS: tuple[tuple[str, int, int], ...] = (
     ('position', 0, 3), ('velocity', 3, 3), ('orientation', 6, 4), ('angular_velocity', 10, 3),
+    ('hook_position', 13, 3), ('hook_velocity', 16, 3),
 )
-"""Named views into the state vector (load.py's layout): name, first float, floats."""
+"""Named views into the state vector (load.py's layout, then hook.py's): name, first float, floats."""
 
 
 def _dtype() -> tuple[np.dtype, dict[str, tuple[int, int]]]:
