@@ -1,9 +1,11 @@
-"""Anti-sway input shaping: ZV and ZVD shapers tuned to the load's swing frequency.
+"""Anti-sway input shaping: ZV and ZVD shapers tuned to the load's swing frequency, or to two modes.
 
 A shaper convolves the operator's command with a few impulses whose residual swings cancel
 (Singer & Seering 1990): for an undamped pendulum of frequency w, ZV is two halves half a period
 apart, ZVD three impulses 1/4, 1/2, 1/4 at 0, T/2, T. With damping ratio zeta the amplitudes are
-weighted by K = exp(-zeta pi / sqrt(1 - zeta^2)).
+weighted by K = exp(-zeta pi / sqrt(1 - zeta^2)). A hook block (hook.mass > 0) makes the load a
+double pendulum with two modes: a shaper for one leaves the other's swing; two_mode_impulses
+convolves a shaper for each, and residual_vibration tells what a shaper leaves at a frequency.
 """
 
 from __future__ import annotations
@@ -80,3 +82,56 @@ class InputShaper:
     def duration(self) -> float:
         """Return how long the shaper delays the end of a move, s."""
         return self.impulses[-1][0]
+
+
+def double_pendulum_frequencies(hook_mass: float, rope_length: float, load_mass: float, sling_length: float,
+                                gravity: float = G) -> tuple[float, float]:
+    """Return the two swing modes (slow, fast) of a hook block and a point load, rad/s.
+
+    m1 the hook on the rope l1, m2 the load on the sling l2 (to its centre of mass):
+    w^2 = g [(m1 + m2)(l1 + l2) -+ sqrt((m1 + m2)((m1 + m2)(l1 + l2)^2 - 4 m1 l1 l2))] / (2 m1 l1 l2).
+    """
+    m, length = hook_mass + load_mass, rope_length + sling_length
+    root = math.sqrt(m * (m * length**2 - 4.0 * hook_mass * rope_length * sling_length))
+    den = 2.0 * hook_mass * rope_length * sling_length
+    return (math.sqrt(gravity * (m * length - root) / den), math.sqrt(gravity * (m * length + root) / den))
+
+
+def convolve(first: list[tuple[float, float]], second: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Return the shaper of two in series (the product of their transforms).
+
+    Every pair of impulses gives one at the sum of their times with the product of their amplitudes.
+    """
+    merged: dict[float, float] = {}
+    for t1, a1 in first:
+        for t2, a2 in second:
+            t = round(t1 + t2, 12)
+            merged[t] = merged.get(t, 0.0) + a1 * a2
+    return sorted(merged.items())
+
+
+def two_mode_impulses(omegas: tuple[float, float], kind: str = 'zvd', zeta: float = 0.0) -> list[tuple[float, float]]:
+    """Return a shaper for two modes (a hook block's double pendulum): ZV or ZVD of each, convolved.
+
+    It leaves no residual swing at either frequency; its duration is the sum of the two shapers'.
+    """
+    design = {'zv': zv_impulses, 'zvd': zvd_impulses}.get(kind)
+    if design is None:
+        msg = f"shaper kind must be 'zv' or 'zvd', got {kind!r}"
+        raise ValueError(msg)
+    return convolve(design(omegas[0], zeta), design(omegas[1], zeta))
+
+
+def residual_vibration(impulses: list[tuple[float, float]], omega: float, zeta: float = 0.0) -> float:
+    """Return the shaper's residual vibration at omega: its swing over that of an unshaped step, 0..1.
+
+    Singer & Seering's V(omega, zeta) of the impulses (time, amplitude).
+    """
+    wd = omega * math.sqrt(1.0 - zeta * zeta)
+    end = impulses[-1][0]
+    c = s = 0.0
+    for t, a in impulses:
+        e = a * math.exp(-zeta * omega * (end - t))
+        c += e * math.cos(wd * t)
+        s += e * math.sin(wd * t)
+    return math.hypot(c, s)

@@ -100,3 +100,22 @@ def test_zvd_shaping_removes_the_slew_swing() -> None:
     shaped = _residual_swing(shaped=True)
     assert plain > 0.3
     assert shaped <= 0.2 * plain
+
+
+def test_two_mode_shaper_cancels_both_modes() -> None:
+    """The convolved ZV and ZVD shapers leave no vibration at either mode; one-mode shapers leave the other's."""
+    from crane_wind_sim.control.shaping import (
+        double_pendulum_frequencies,
+        residual_vibration,
+        two_mode_impulses,
+        zvd_impulses,
+    )
+
+    w1, w2 = double_pendulum_frequencies(300.0, 6.0, 1200.0, 2.0)
+    assert w1 < w2
+    for kind in ('zv', 'zvd'):
+        impulses = two_mode_impulses((w1, w2), kind)
+        assert abs(sum(a for _, a in impulses) - 1.0) < 1e-12
+        assert residual_vibration(impulses, w1) < 1e-12
+        assert residual_vibration(impulses, w2) < 1e-12
+    assert residual_vibration(zvd_impulses(w2), w1) > 0.5  # tuned to the fast mode, the slow one swings
