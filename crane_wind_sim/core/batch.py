@@ -134,6 +134,7 @@ class Batch:
         Raises:
             InputError: n < 1 or an unknown joint.
             ParameterError: The parameters move the base (a sea state or a tilt, base.*): not supported.
+            ParameterError: A hook block (hook.mass > 0): a batch carries the state without one.
         """
         if n < 1:
             msg = f'a batch needs at least one simulation, got {n}'
@@ -141,6 +142,9 @@ class Batch:
         if sea_state(params)[B_ON] != 0.0:
             msg = ('a batch of simulations does not support a moving base: the sea state and tilt (base.*) '
                    'must be 0 (core.Simulation and CraneWindEnv take them)')
+            raise ParameterError(msg)
+        if params.hook.enabled:
+            msg = f'a batch runs without a hook block, got hook.mass = {params.hook.mass!r} kg'
             raise ParameterError(msg)
         self.params = params
         self.joints = tuple(joint_index(j) for j in joints)

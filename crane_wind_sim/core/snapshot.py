@@ -5,7 +5,9 @@ joints, the integrator's next step), the inputs that acted over the tick, and wh
 them (tension, rope force, hook, boom tip, wind and its force, Bryant angles, ...; the outrigger
 reactions and the tipping margin, NaN unless stability.enabled). The load's
 position, velocity, orientation and angular velocity are named views into its state vector, so the
-state is held once. All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
+state is held once. With a hook block (core/hook.py) its position and velocity follow the load's
+state vector (hook_state, zero without one), so that the two are one state of 19 floats; the sling's
+tension is sling_tension (zero without one). All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
 float array, which the compiled kernel fills by the offsets FLOAT_OFFSET gives (kernel.py) and the
 CDR packers read by field name (cdr.py). Outside the kernel, fields are read by name:
 ``records['tension']``, or as a Snapshot.
@@ -23,6 +25,7 @@ Vec3 = tuple[float, float, float]
 
 _STORED: tuple[tuple[str, int], ...] = (
     ('state', STATE_SIZE),
+    ('hook_state', 6),
     ('joint_positions', 4),
     ('joint_velocities', 4),
     ('joint_accelerations', 4),
@@ -39,6 +42,7 @@ _STORED: tuple[tuple[str, int], ...] = (
     ('constraint_error', 1),
     ('slack', 1),
     ('body_velocity', 3),
+    ('sling_tension', 1),
     ('base_position', 3),
     ('base_velocity', 3),
     ('base_acceleration', 3),
@@ -50,8 +54,9 @@ _STORED: tuple[tuple[str, int], ...] = (
 
 _STATE_VIEWS: tuple[tuple[str, int, int], ...] = (
     ('position', 0, 3), ('velocity', 3, 3), ('orientation', 6, 4), ('angular_velocity', 10, 3),
+    ('hook_position', 13, 3), ('hook_velocity', 16, 3),
 )
-"""Named views into the state vector (load.py's layout): name, first float, floats."""
+"""Named views into the state vector (load.py's layout, then hook.py's): name, first float, floats."""
 
 
 def _dtype() -> tuple[np.dtype, dict[str, tuple[int, int]]]:
