@@ -10,6 +10,7 @@ from crane_wind_sim.app.cli import main
 from crane_wind_sim.bag import BagWriter, read_messages
 from crane_wind_sim.bag.validate import validate
 from crane_wind_sim.messages.interface import INPUTS, TYPESTORE, resolve
+from crane_wind_sim.stamps import split
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -19,7 +20,7 @@ T = TYPESTORE.types
 
 def _accel(time_ns: int, x: float, y: float) -> object:
     v3 = T['geometry_msgs/msg/Vector3']
-    sec, nanosec = divmod(time_ns, 1_000_000_000)
+    sec, nanosec = split(time_ns)
     header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](sec=sec, nanosec=nanosec), frame_id='world')
     return T['geometry_msgs/msg/AccelStamped'](
         header=header, accel=T['geometry_msgs/msg/Accel'](linear=v3(x=x, y=y, z=0.0), angular=v3(x=0.0, y=0.0, z=0.0)))

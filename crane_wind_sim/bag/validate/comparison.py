@@ -9,6 +9,7 @@ import numpy as np
 from ...core.crane import boom_tip
 from ...core.rotation import quat_to_bryant
 from ...errors import BagError
+from ...stamps import NS_PER_S
 from .recording import Series
 from .scales import Judgement, Side, Tolerances, interpolate
 
@@ -17,7 +18,6 @@ if TYPE_CHECKING:
 
     from .replay import Run
 
-_S = 1_000_000_000
 
 
 def _rows_at(bag: Path, topic: str, times: np.ndarray, stamps: np.ndarray, dt_ns: int) -> np.ndarray:
@@ -30,7 +30,7 @@ def _rows_at(bag: Path, topic: str, times: np.ndarray, stamps: np.ndarray, dt_ns
         t = int(stamps[np.argmax(bad)])
         msg = (
             f'{bag}: {topic} stamp {t * 1e-9:.9g} s is not a tick of the simulation at'
-            f' {_S / dt_ns:g} Hz (recorded with another rate_hz? give --params)'
+            f' {NS_PER_S / dt_ns:g} Hz (recorded with another rate_hz? give --params)'
         )
         raise BagError(msg)
     return rows

@@ -11,6 +11,7 @@ import numpy as np
 from ... import config
 from ...errors import BagError
 from ...messages.interface import OUTPUTS, resolve
+from ...stamps import NS_PER_S
 from .comparison import against_run, against_simulation
 from .recording import Series, check_frame, open_bag, read, reference_type, run_parameters
 from .replay import resimulate
@@ -21,7 +22,6 @@ from .time_base import TimeBase, plan
 if TYPE_CHECKING:
     from collections.abc import Callable, Sequence
 
-_S = 1_000_000_000
 
 
 def _nothing_to_compare(bag: Path, namespace: str) -> BagError:
@@ -114,7 +114,8 @@ def validate(
     judged = against_simulation(bag, run, series, dt_ns=dt_ns, weight=weight, reference=reference,
                                 pose_topic=pose_topic, tol=tol)
     return Report(
-        bag=bag, time_base=how.base.words, parameters=how.where, rate_hz=_S / dt_ns, duration_s=duration_ns * 1e-9,
+        bag=bag, time_base=how.base.words, parameters=how.where, rate_hz=NS_PER_S / dt_ns,
+        duration_s=duration_ns * 1e-9,
         inputs=count, skipped_inputs=how.skipped + invalid, quantities=judged.quantities,
         variation=judged.variation, tolerance_pct=tol.percent, plots=_draw(plots, judged, bag.name),
         wind_ticks=judged.wind_ticks, aligned=how.aligned, exact_inputs=how.exact,

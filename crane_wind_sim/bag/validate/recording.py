@@ -23,6 +23,7 @@ from ...messages.interface import (
     parameter_values,
     resolve,
 )
+from ...stamps import stamp_ns
 from ..keys import PARAMS_KEY
 from ..reader import bag_info, read_messages
 
@@ -36,7 +37,6 @@ REFERENCE_TYPES = (
     'geometry_msgs/msg/TransformStamped',
     'nav_msgs/msg/Odometry',
 )
-_S = 1_000_000_000
 
 
 class Series(NamedTuple):
@@ -88,7 +88,7 @@ def reference_type(bag: Path, info: Any, reference: str | None) -> str | None:
 
 
 def _stamp(msg: Any) -> int:
-    return int(msg.header.stamp.sec) * _S + int(msg.header.stamp.nanosec)
+    return stamp_ns(msg.header.stamp)
 
 
 def _pose_of(msgtype: str, msg: Any) -> tuple[list[float], list[float] | None]:
@@ -176,7 +176,7 @@ def _applied_item(bag: Path, m: Any, kind: str) -> tuple[int, Any]:
     """Return (stamp, value) of an applied message, checked as the physics would take it."""
     try:
         if kind == 'parameters':
-            stamp = int(m.msg.stamp.sec) * _S + int(m.msg.stamp.nanosec)
+            stamp = stamp_ns(m.msg.stamp)
             return stamp, (bool(len(m.msg.new_parameters)), parameter_values(m.msg))
         if kind == 'joint_commands':
             value: Any = applied_joints(m.msg)
