@@ -165,6 +165,7 @@ class Simulation:
             [(lim.min, lim.max, lim.max_velocity, lim.max_acceleration) for lim in params.crane.limits]
         )
         self._setup = setup(params, self._model, self._energy_bound)
+        self._dt_ns = params.integrator.dt_ns
         self._args = piece_args(params, self._model.consts)
         self._out = np.zeros(OUT_SIZE)
         self._failed = np.empty(HOOKED_STATE_SIZE)
@@ -317,7 +318,7 @@ class Simulation:
         tick k (k rows). Afterwards the time is back where it was, the inputs held as after the
         last call: advance(held=plan) runs the ticks.
         """
-        dt_ns = self._params.integrator.dt_ns
+        dt_ns = self._dt_ns
         start = self._time_ns
         modes = np.empty((n, len(JOINT_NAMES)), dtype=np.int64)
         values = np.empty((n, len(JOINT_NAMES)))
@@ -432,7 +433,7 @@ class Simulation:
 
     def _bases(self, bases: np.ndarray | None, n: int) -> np.ndarray:
         """Return the kernel's (n, 4) base rows: the base acceleration of each tick and its end time, s."""
-        dt_ns = self._params.integrator.dt_ns
+        dt_ns = self._dt_ns
         if n == 1:  # the live tick: one row kept, no arrays made
             row = self._base_row
             if bases is None:
@@ -467,7 +468,7 @@ class Simulation:
             msg = f'the integrator divided by zero in the {where} t = {start * 1e-9:.6g} s'
             raise IntegrationError(msg) from None
         o = Outcome.of(out)
-        dt_ns = self._params.integrator.dt_ns
+        dt_ns = self._dt_ns
         if o.done:
             self._filled = bool(fills[o.done - 1])
             # The last record is shared while filled; a copy otherwise, so that snapshot() fills its own.
