@@ -31,7 +31,8 @@ def topics_table() -> str:
     """Return the node's topics as a markdown table."""
     rows = ['| direction | topic | type | QoS | meaning |', '|---|---|---|---|---|']
     groups = (('in', interface.INPUTS.values()),
-              ('out', [*interface.OUTPUTS.values(), markers.TOPIC, *interface.STABILITY_OUTPUTS.values()]),
+              ('out', [*interface.OUTPUTS.values(), markers.TOPIC, *interface.STABILITY_OUTPUTS.values(),
+                       *interface.HOOK_OUTPUTS.values()]),
               ('applied', interface.APPLIED.values()))
     for direction, topics in groups:
         for t in topics:

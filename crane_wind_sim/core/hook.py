@@ -232,6 +232,22 @@ def hook_project(y: np.ndarray, c: np.ndarray, ends: np.ndarray) -> np.ndarray:
     return y
 
 
+@jit
+def sling_force(y: np.ndarray, c: np.ndarray, sling: float) -> Vec3:
+    """Return the sling's force on the load, -T2 u2, N, at state y (19) with sling tension T2.
+
+    u2 is hook_derivatives' direction from the hook to the load's hook point (the quaternion normalised
+    as there).
+    """
+    qw, qx, qy, qz = y[6], y[7], y[8], y[9]
+    n = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    r = quat_to_matrix((qw * n, qx * n, qy * n, qz * n))
+    rh = _mul(r, (c[C_HX], c[C_HY], c[C_HZ]))
+    d2 = (y[0] + rh[0] - y[13], y[1] + rh[1] - y[14], y[2] + rh[2] - y[15])
+    k = -sling / math.sqrt(_dot(d2, d2))
+    return (k * d2[0], k * d2[1], k * d2[2])
+
+
 def hooked_state(y: np.ndarray, hook: Vec3, direction: Vec3, sling_length: float, hook_offset: Vec3) -> np.ndarray:
     """Return the state (19) of the load state y (13) hung below a hook at rest at hook, the sling along direction.
 

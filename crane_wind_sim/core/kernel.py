@@ -34,7 +34,7 @@ from .aero import profile_factor
 from .base import B_A, B_ON, B_P, B_T, BASE_SIZE, moved, sea_state
 from .base import advance as advance_base
 from .crane import boom_tip
-from .hook import HOOKED_STATE_SIZE, hook_derivatives, hook_project
+from .hook import HOOKED_STATE_SIZE, hook_derivatives, hook_project, sling_force
 from .jit import jit
 from .load import C_EXPONENT, C_HOOK_MASS, C_ZA, ENDS_SIZE, N_CONSTS, STATE_SIZE, LoadModel, derivatives, project
 from .params import SimParams
@@ -88,6 +88,7 @@ R_STABILITY = FLOAT_OFFSET['outrigger_reactions'][0]
 """The outrigger reactions, then the tipping margin (stability.fill's five numbers)."""
 R_HOOK_STATE = FLOAT_OFFSET['hook_state'][0]
 R_SLING_TENSION = FLOAT_OFFSET['sling_tension'][0]
+R_SLING_FORCE = FLOAT_OFFSET['sling_force'][0]
 
 # setup: the tick length, error control and step budget, the divergence guard, the geometry.
 U_DT, U_RTOL, U_ATOL, U_MAX_STEPS, U_MASS, U_JX, U_JY, U_JZ, U_BOUND = range(9)
@@ -353,12 +354,16 @@ def fill(rec: np.ndarray, consts: np.ndarray, setup: np.ndarray) -> bool:
     for i in range(3):
         wind[i] = scale * rec[R_APPLIED_WIND + i] if setup[U_TIP] != 0.0 else rec[R_APPLIED_WIND + i]
     sling = 0.0
+    on_load = (0.0, 0.0, 0.0)
     if consts[C_HOOK_MASS] > 0.0:
         y = rec[R_STATE:R_STATE + HOOKED_STATE_SIZE]
         _, tension, u, air, force, area, dist, sling = hook_derivatives(y, consts, ends, wind)
+        on_load = sling_force(y, consts, sling)
     else:
         _, tension, u, air, force, area, dist = derivatives(y, consts, ends, wind)
     rec[R_SLING_TENSION] = sling
+    for i in range(3):
+        rec[R_SLING_FORCE + i] = on_load[i]
     for i in range(3):
         rec[R_ROPE_FORCE + i] = -tension * u[i]
         rec[R_HOOK + i] = tip[i] + dist * u[i]

@@ -420,10 +420,14 @@ PARAMETERS: tuple[ParamSpec, ...] = (
               description='TF frame at the boom tip (child of frame_id; z up, x along the jib, turned by the slew).'),
     ParamSpec(name='hook_frame_id', kind='string', default='hook', read_only=True,
               description='TF frame at the hook point (child of load_frame_id, at load.hook_offset; on /tf_static).'),
+    ParamSpec(name='hook_block_frame_id', kind='string', default='hook_block', read_only=True,
+              description='TF frame of the hook block, with hook.mass > 0 (child of boom_tip_frame_id and '
+                          "parent of load_frame_id; the world's axes).", quiet=True),
     ParamSpec(name='publish_clock', kind='bool', default=False, read_only=True,
               description='Publish /clock with the sim time.'),
     ParamSpec(name='publish_tf', kind='bool', default=True, read_only=True,
-              description='Publish /tf (frame_id -> boom tip, -> load) and /tf_static (load -> hook), '
+              description='Publish /tf (frame_id -> boom tip, -> load; with hook.mass > 0 boom tip -> hook '
+                          'block -> load) and /tf_static (load -> hook), '
                           'where tf2_msgs is installed.'),
     ParamSpec(name='publish_boom_tip_tf', kind='bool', default=True, read_only=True,
               description='Publish frame_id -> boom tip on /tf (false: leave the crane frames to a '

@@ -7,9 +7,10 @@ reactions and the tipping margin, NaN unless stability.enabled). The load's
 position, velocity, orientation and angular velocity are named views into its state vector, so the
 state is held once. With a hook block (core/hook.py) its position and velocity follow the load's
 state vector (hook_state, zero without one), so that the two are one state of 19 floats; the sling's
-tension is sling_tension (zero without one). All fields are float64: a block of records is also a plain (n, TICK_FLOATS)
-float array, which the compiled kernel fills by the offsets FLOAT_OFFSET gives (kernel.py) and the
-CDR packers read by field name (cdr.py). Outside the kernel, fields are read by name:
+tension is sling_tension and its force on the load sling_force (zero without one). All fields are
+float64: a block of records is also a plain (n, TICK_FLOATS) float array, which the compiled
+kernel fills by the offsets FLOAT_OFFSET gives (kernel.py) and the CDR packers read by field name
+(cdr.py). Outside the kernel, fields are read by name:
 ``records['tension']``, or as a Snapshot.
 """
 
@@ -43,6 +44,7 @@ _STORED: tuple[tuple[str, int], ...] = (
     ('slack', 1),
     ('body_velocity', 3),
     ('sling_tension', 1),
+    ('sling_force', 3),
     ('base_position', 3),
     ('base_velocity', 3),
     ('base_acceleration', 3),

@@ -29,7 +29,7 @@ from ..core.jit import jit
 from ..core.rotation import quat_to_matrix, to_body
 from ..core.snapshot import FLOAT_OFFSET, empty_records, records
 from ..stamps import NS_PER_S, split
-from .interface import INPUTS, OUTPUTS, STABILITY_OUTPUTS, TYPESTORE, ZERO, Output, Part
+from .interface import HOOK_OUTPUTS, INPUTS, OUTPUTS, STABILITY_OUTPUTS, TYPESTORE, ZERO, Output, Part
 
 ENCAPSULATION = b'\x00\x01\x00\x00'
 """CDR, little endian, no options."""
@@ -78,6 +78,12 @@ class _Layout:
         """N doubles that are always 0.0."""
         self._pad(8)
         self._put(bytes(8 * n))
+        return self
+
+    def constants(self, values: Sequence[float]) -> _Layout:
+        """Doubles that are always these values."""
+        self._pad(8)
+        self._put(struct.pack(f'<{len(values)}d', *values))
         return self
 
     def doubles(self, n: int) -> _Layout:
@@ -180,6 +186,12 @@ NO_COLUMN = -1
 """In row columns: a number that is always 0.0."""
 HALF_SLEW_SIN, HALF_SLEW_COS = -2, -3
 """In TF_ROW_COLUMNS: sin and cos of half the slew angle (the boom tip frame's yaw, frames.yaw)."""
+MINUS_HALF_SLEW_SIN = -4
+"""In TF_HOOK_ROW_COLUMNS: -sin of half the slew angle (the hook block's rotation in the boom tip's frame)."""
+HOOK_FROM_TIP = (-5, -6, -7)
+"""In TF_HOOK_ROW_COLUMNS: the hook block's position in the boom tip's frame, R_z(-slew) (hook - tip)."""
+LOAD_FROM_HOOK = (-8, -9, -10)
+"""In TF_HOOK_ROW_COLUMNS: the load's position from the hook block (world axes), position - hook."""
 
 
 def _columns(run: tuple[Any, ...]) -> tuple[int, ...]:
@@ -225,13 +237,15 @@ def layout(output: Output, *, frame_id: str, load_frame_id: str) -> _Layout:
             out.uint32(n).doubles(n)
         elif part.kind == 'zeros':
             out.zeros(part.arg)
+        elif part.kind == 'constants':
+            out.constants(part.arg)
         else:
             msg = f'{output.name}: unknown layout part {part.kind!r}'
             raise ValueError(msg)
     return out
 
 
-_ALL_OUTPUTS = {**OUTPUTS, **STABILITY_OUTPUTS}
+_ALL_OUTPUTS = {**OUTPUTS, **STABILITY_OUTPUTS, **HOOK_OUTPUTS}
 ROW_COLUMNS: dict[str, tuple[tuple[int, ...], ...]] = {key: row_columns(o) for key, o in _ALL_OUTPUTS.items()}
 """Which record column (core/snapshot.py) fills each number of each run of doubles of an output."""
 
@@ -305,11 +319,21 @@ def _encoder(frame_id: str, load_frame_id: str) -> OutputEncoder:
 
 
 _SLEW = FLOAT_OFFSET['joint_positions'][0]
+_TIP = FLOAT_OFFSET['boom_tip'][0]
+_HOOK = FLOAT_OFFSET['hook_position'][0]
+_LOAD = FLOAT_OFFSET['position'][0]
 TF_ROW_COLUMNS: tuple[tuple[int, ...], ...] = (
     (), (*_columns(('boom_tip',)), NO_COLUMN, NO_COLUMN, HALF_SLEW_SIN, HALF_SLEW_COS),
     (), ROW_COLUMNS['pose'][0],
 )
 """frames.dynamic_transforms in row columns: per transform its stamp (no column), then its numbers."""
+TF_HOOK_ROW_COLUMNS: tuple[tuple[int, ...], ...] = (
+    *TF_ROW_COLUMNS[:2],
+    (), (*HOOK_FROM_TIP, NO_COLUMN, NO_COLUMN, MINUS_HALF_SLEW_SIN, HALF_SLEW_COS),
+    (), (*LOAD_FROM_HOOK, *ROW_COLUMNS['pose'][0][3:]),
+)
+"""frames.dynamic_transforms with a hook block (its hook_position given) in row columns: the boom tip,
+the hook block in the tip's frame, the load from the hook block; [2:] without the boom tip."""
 
 
 @jit
@@ -317,7 +341,8 @@ def _scatter(row: np.ndarray, sec: int, nanosec: int, f64: np.ndarray, u32: np.n
              stamps: np.ndarray) -> None:
     """f64[moves[0, i]] = row[moves[1, i]] for each i; the stamp (sec, nanosec) at each u32 index of stamps.
 
-    A column HALF_SLEW_SIN or HALF_SLEW_COS is that of half the row's slew angle (frames.yaw).
+    A column HALF_SLEW_SIN, HALF_SLEW_COS or MINUS_HALF_SLEW_SIN is that of half the row's slew angle
+    (frames.yaw); HOOK_FROM_TIP and LOAD_FROM_HOOK are frames.dynamic_transforms' differences.
     """
     for i in range(moves.shape[1]):
         c = moves[1, i]
@@ -325,8 +350,22 @@ def _scatter(row: np.ndarray, sec: int, nanosec: int, f64: np.ndarray, u32: np.n
             f64[moves[0, i]] = row[c]
         elif c == HALF_SLEW_SIN:
             f64[moves[0, i]] = math.sin(0.5 * row[_SLEW])
-        else:
+        elif c == HALF_SLEW_COS:
             f64[moves[0, i]] = math.cos(0.5 * row[_SLEW])
+        elif c == MINUS_HALF_SLEW_SIN:
+            f64[moves[0, i]] = -math.sin(0.5 * row[_SLEW])
+        elif c >= HOOK_FROM_TIP[2]:
+            dx, dy = row[_HOOK] - row[_TIP], row[_HOOK + 1] - row[_TIP + 1]
+            slew = row[_SLEW]
+            if c == HOOK_FROM_TIP[0]:
+                f64[moves[0, i]] = math.cos(slew) * dx + math.sin(slew) * dy
+            elif c == HOOK_FROM_TIP[1]:
+                f64[moves[0, i]] = -math.sin(slew) * dx + math.cos(slew) * dy
+            else:
+                f64[moves[0, i]] = row[_HOOK + 2] - row[_TIP + 2]
+        else:
+            k = LOAD_FROM_HOOK[0] - c
+            f64[moves[0, i]] = row[_LOAD + k] - row[_HOOK + k]
     for i in range(stamps.size):
         u32[stamps[i]] = sec
         u32[stamps[i] + 1] = nanosec
@@ -417,7 +456,8 @@ class TfEncoder:
         """Return the layout and row columns (RowPacker) of /tf as frames.dynamic_transforms makes it.
 
         The frames must be frames.Frames.dynamic(): the boom tip (at the tip, turned by the slew
-        about z), then the load (its pose); columns TF_ROW_COLUMNS[2:] go with the load's alone.
+        about z), then the load (its pose); columns TF_ROW_COLUMNS[2:] go with the load's alone,
+        TF_HOOK_ROW_COLUMNS (or its [2:]) with Frames.dynamic(hook=True).
         """
         if len(self.frames) != len(columns) // 2:
             msg = f'{len(self.frames)} frames for the {len(columns) // 2} of the row columns'

@@ -9,6 +9,13 @@
     load_frame_id  hook_frame_id      the hook point, load.hook_offset in    never (/tf_static)
                                       the body frame, axes the load's
 
+With a hook block (hook.mass > 0) the load hangs from it and the chain is boom tip -> hook block
+-> load, the load's parent the hook block instead of frame_id:
+
+    boom_tip_frame_id    hook_block_frame_id  the hook block (core/hook.py), a   every tick (/tf)
+                                              point mass: the world's axes
+    hook_block_frame_id  load_frame_id        the load, as above                 every tick (/tf)
+
 A transform is (x, y, z, qx, qy, qz, qw): the child's origin in the parent's frame and the
 rotation from the child's axes to the parent's, in the order of geometry_msgs/Transform. The
 node publishes them packed by cdr.TfEncoder; tf_message() builds the same message as a rosbags
@@ -41,16 +48,21 @@ class Frames(NamedTuple):
     boom_tip: str = 'boom_tip'
     load: str = 'load'
     hook: str = 'hook'
+    hook_block: str = 'hook_block'
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> Frames:
         """Return the frame ids of flat parameter values (defaults fill gaps).
 
+        The hook block's frame id is checked only with a hook block (hook.mass > 0).
+
         Raises:
             ParameterError: A frame id is empty or starts with '/', or two are the same.
         """
         v = {**config.defaults(), **values}
-        names = ('frame_id', 'boom_tip_frame_id', 'load_frame_id', 'hook_frame_id')
+        names: tuple[str, ...] = ('frame_id', 'boom_tip_frame_id', 'load_frame_id', 'hook_frame_id')
+        if hooked(v):
+            names = (*names, 'hook_block_frame_id')
         for name in names:
             if not v[name] or v[name].startswith('/'):
                 msg = f'parameter {name!r} must be a TF frame id (not empty, no leading /), got {v[name]!r}'
@@ -59,15 +71,19 @@ class Frames(NamedTuple):
         if len(set(ids)) < len(ids):
             msg = f'the TF frames {", ".join(f"{n} = {i!r}" for n, i in zip(names, ids))} must differ'
             raise ParameterError(msg)
-        return cls(*ids)
+        world, boom_tip, load, hook = ids[:4]
+        return cls(world, boom_tip, load, hook, v['hook_block_frame_id'])
 
-    def dynamic(self, *, boom_tip: bool = True) -> tuple[tuple[str, str], ...]:
+    def dynamic(self, *, boom_tip: bool = True, hook: bool = False) -> tuple[tuple[str, str], ...]:
         """Return the (parent, child) pairs of /tf, in the order of dynamic_transforms().
 
-        boom_tip False: the load's alone (a robot_state_publisher gives the crane's frames).
+        boom_tip False: without frame_id -> boom tip (a robot_state_publisher gives the crane's
+        frames). hook True: a hook block, boom tip -> hook block -> load in place of frame_id -> load.
         """
-        pairs = ((self.world, self.boom_tip), (self.world, self.load))
-        return pairs if boom_tip else pairs[1:]
+        tip = ((self.world, self.boom_tip),) if boom_tip else ()
+        if hook:
+            return (*tip, (self.boom_tip, self.hook_block), (self.hook_block, self.load))
+        return (*tip, (self.world, self.load))
 
     def static(self) -> tuple[tuple[str, str], ...]:
         """Return the (parent, child) pairs of /tf_static, in the order of static_transforms()."""
@@ -79,12 +95,30 @@ def yaw(angle: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(0.5 * angle), math.cos(0.5 * angle))
 
 
-def dynamic_transforms(snap: Snapshot) -> tuple[Transform, Transform]:
-    """Return the transforms of /tf at a snapshot: world -> boom tip, world -> load."""
+def hooked(values: Mapping[str, Any]) -> bool:
+    """Tell whether flat parameter values have a hook block (hook.mass > 0): the frames of Frames.dynamic(hook=True)."""
+    return float(values.get('hook.mass', 0.0)) > 0.0
+
+
+def dynamic_transforms(snap: Snapshot, hook_position: Sequence[float] | None = None) -> tuple[Transform, ...]:
+    """Return the transforms of /tf at a snapshot: world -> boom tip, world -> load.
+
+    hook_position: the hook block's position (the record's hook_position), with a hook block: then
+    world -> boom tip, boom tip -> hook block, hook block -> load (Frames.dynamic(hook=True)).
+    """
     w, x, y, z = snap.orientation
-    tip = (*snap.boom_tip, *yaw(snap.joint_positions[0]))
-    load = (*snap.position, x, y, z, w)
-    return tip, load  # type: ignore[return-value]
+    slew = snap.joint_positions[0]
+    tip = (*snap.boom_tip, *yaw(slew))
+    if hook_position is None:
+        load = (*snap.position, x, y, z, w)
+        return tip, load  # type: ignore[return-value]
+    hx, hy, hz = (float(v) for v in hook_position)
+    dx, dy, dz = hx - snap.boom_tip[0], hy - snap.boom_tip[1], hz - snap.boom_tip[2]
+    c, s = math.cos(slew), math.sin(slew)
+    _, _, qz, qw = yaw(slew)
+    hook = (c * dx + s * dy, -s * dx + c * dy, dz, 0.0, 0.0, -qz, qw)  # R_z(-slew): world axes to the tip's
+    load = (snap.position[0] - hx, snap.position[1] - hy, snap.position[2] - hz, x, y, z, w)
+    return tip, hook, load  # type: ignore[return-value]
 
 
 def static_transforms(hook_offset: Sequence[float]) -> tuple[Transform]:

@@ -59,7 +59,8 @@ class Part(NamedTuple):
     kind 'header': the stamp and a frame id (arg 'frame_id', or '' for none); 'string': a frame id
     (arg 'load_frame_id'); 'strings': constant strings (arg); 'uint32': constant uint32 numbers
     (arg); 'doubles': a run of numbers, each a
-    column (arg); 'sequence': the same with its uint32 length before it; 'zeros': arg doubles of 0.0.
+    column (arg); 'sequence': the same with its uint32 length before it; 'zeros': arg doubles of 0.0;
+    'constants': constant doubles (arg).
     A column is a field of the TICK record (core/snapshot.py) taken whole, a (field, index) for
     one of its numbers, or ZERO.
     """
@@ -90,6 +91,15 @@ def zeros(n: int) -> Part:
     return Part('zeros', n)
 
 
+def constants(*values: float) -> Part:
+    """Return doubles that are always these values."""
+    return Part('constants', tuple(float(v) for v in values))
+
+
+IDENTITY = constants(0.0, 0.0, 0.0, 1.0)
+"""The identity rotation as geometry_msgs/Quaternion orders it (x, y, z, w)."""
+
+
 class Output(NamedTuple):
     """An output of the node: its topic, type, QoS, meaning and CDR layout, in one record."""
 
@@ -115,7 +125,8 @@ OUTPUTS: dict[str, Output] = {
     'bryant_angles': Output('load/bryant_angles', 'geometry_msgs/msg/Vector3Stamped', 'output',
                             'Bryant angles (psi, theta, phi), rad', (HEADER, doubles('bryant_angles'))),
     'tension': Output('rope/tension', 'geometry_msgs/msg/WrenchStamped', 'output',
-                      "the rope's force on the load, world frame, N", (HEADER, doubles('rope_force'), zeros(3))),
+                      "the rope's force at its lower end (on the load; on the hook block with `hook.mass` > 0), "
+                      'world frame, N', (HEADER, doubles('rope_force'), zeros(3))),
     'joint_states': Output('joint_states', 'sensor_msgs/msg/JointState', 'output',
                            'joint positions and velocities; the winch effort is the tension',
                            (Part('header', ''), Part('strings', JOINT_NAMES), sequence('joint_positions'),
@@ -147,11 +158,31 @@ STABILITY_OUTPUTS: dict[str, Output] = {
 ``stability.enabled`` (outputs()), so that a run without it has the outputs of OUTPUTS alone."""
 
 
+HOOK_OUTPUTS: dict[str, Output] = {
+    'hook_pose': Output('hook/pose', 'geometry_msgs/msg/PoseStamped', 'output',
+                        "with `hook.mass` > 0: the hook block's position, in `frame_id`; the orientation is "
+                        "the identity (a point mass has none: its frame has the world's axes)",
+                        (HEADER, doubles('hook_position'), IDENTITY)),
+    'sling_tension': Output('sling/tension', 'geometry_msgs/msg/WrenchStamped', 'output',
+                            "with `hook.mass` > 0: the sling's force on the load, world frame, N (as "
+                            "`rope/tension` is the rope's; its norm is the sling tension)",
+                            (HEADER, doubles('sling_force'), zeros(3))),
+}
+"""The outputs of the hook block (core/hook.py): only with ``hook.mass`` > 0 (outputs()), so that a run
+without one has the outputs it had."""
+
+
 def outputs(values: Mapping[str, Any]) -> dict[str, Output]:
-    """Return the outputs a run with these parameter values has: OUTPUTS, then those it turns on."""
-    if values.get('stability.enabled', False):
-        return {**OUTPUTS, **STABILITY_OUTPUTS}
-    return OUTPUTS
+    """Return the outputs a run with these parameter values has: OUTPUTS, then those it turns on.
+
+    The outrigger outputs (STABILITY_OUTPUTS) with ``stability.enabled``, then the hook block's
+    (HOOK_OUTPUTS) with ``hook.mass`` > 0.
+    """
+    stability = bool(values.get('stability.enabled', False))
+    hook = float(values.get('hook.mass', 0.0)) > 0.0
+    if not (stability or hook):
+        return OUTPUTS
+    return {**OUTPUTS, **(STABILITY_OUTPUTS if stability else {}), **(HOOK_OUTPUTS if hook else {})}
 
 
 APPLIED: dict[str, Topic] = {

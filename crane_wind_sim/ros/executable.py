@@ -294,7 +294,8 @@ def simulator_usage() -> Usage:
 
     groups: tuple[tuple[str, Iterable[interface.Topic | interface.Output]], ...] = (
         ('in', interface.INPUTS.values()),
-        ('out', [*interface.OUTPUTS.values(), markers.TOPIC, *interface.STABILITY_OUTPUTS.values()]),
+        ('out', [*interface.OUTPUTS.values(), markers.TOPIC, *interface.STABILITY_OUTPUTS.values(),
+                 *interface.HOOK_OUTPUTS.values()]),
         ('applied', interface.APPLIED.values()))
     return Usage(
         'crane_sim',

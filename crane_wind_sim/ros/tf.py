@@ -15,7 +15,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from ..messages import frames, markers
-from ..messages.cdr import TF_ROW_COLUMNS, TfEncoder
+from ..messages.cdr import TF_HOOK_ROW_COLUMNS, TF_ROW_COLUMNS, TfEncoder
 
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 """tf2_ros's for /tf (DynamicBroadcasterQoS)."""
@@ -42,8 +42,10 @@ class TfBroadcaster:
         """Create the publishers; the static frames go out at the first publish()."""
         self._frames = frames.Frames.from_values(values)
         tip = bool(values['publish_boom_tip_tf'])
-        self._encoder = TfEncoder(self._frames.dynamic(boom_tip=tip))
-        self._columns = TF_ROW_COLUMNS if tip else TF_ROW_COLUMNS[2:]
+        hook = frames.hooked(values)  # boom tip -> hook block -> load
+        self._encoder = TfEncoder(self._frames.dynamic(boom_tip=tip, hook=hook))
+        columns = TF_HOOK_ROW_COLUMNS if hook else TF_ROW_COLUMNS
+        self._columns = columns if tip else columns[2:]
         self._static_encoder = TfEncoder(self._frames.static())
         self._static = frames.static_transforms(hook_offset)
         rate = values['tf_rate_hz']
