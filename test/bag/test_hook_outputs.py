@@ -185,3 +185,15 @@ def test_row_packer_gives_the_hooked_tf_message(tip: bool) -> None:
         tfs = frames.dynamic_transforms(snap, records(row)['hook_position'])
         tfs = tfs if tip else tfs[1:]
         assert got == tf.encode(snap.time_ns, tfs) == serialize(frames.tf_message(snap.time_ns, pairs, tfs))
+
+
+def test_simulate_with_a_hook_block_validates_exactly(tmp_path: Path) -> None:
+    """A crane cycle in wind with a hook block: validate re-simulates the bag with its parameters to the bit."""
+    from crane_wind_sim.bag.validate import validate
+
+    out = tmp_path / 'run'
+    simulate(SimulateOptions(scenario='paper-crane-cycle', duration_s=5.0, wind='constant:speed=10',
+                             overrides=(*ON, 'hook.size:=0.3'), out=out))
+    report = validate(out)
+    assert report.reproduced, [q for q in report.quantities if q.max > 0.0]
+    assert all(q.max == 0.0 for q in report.quantities)
