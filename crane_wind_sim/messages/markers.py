@@ -20,6 +20,11 @@ its pivot at ground level) is sent as DELETE under its id, so nothing stale stay
     wind       1   TEXT_VIEW_FACING  wind speed and safety level, under the load
     tension    0   TEXT_VIEW_FACING  rope tension, at the rope's middle
 
+With a hook block (hook.mass > 0) the rope ends at it, and two more follow:
+
+    hook       0   SPHERE            the hook block, at its position
+    sling      0   LINE_STRIP        hook block to the load's hook point; red while slack
+
 Widths and text heights follow the load's largest edge, so the paper's crane and its wind tunnel
 both come out readable.
 """
@@ -37,6 +42,7 @@ import numpy as np
 from .. import config, stamps
 from ..core import Snapshot
 from ..core.params import IntegratorParams
+from ..core.rotation import quat_to_matrix
 from ..core.safety import PAPER_BANDS, paper_band
 from ..errors import ParameterError
 from .interface import TYPESTORE, Topic
@@ -91,6 +97,7 @@ CRANE_COLOUR: Rgba = (1.0, 0.7, 0.0, 1.0)
 ROPE_COLOUR: Rgba = (0.85, 0.85, 0.85, 1.0)
 SLACK_ROPE_COLOUR: Rgba = (0.9, 0.0, 0.0, 1.0)
 LOAD_COLOUR: Rgba = (0.25, 0.45, 0.8, 1.0)
+HOOK_COLOUR: Rgba = (0.3, 0.3, 0.3, 1.0)
 TEXT_COLOUR: Rgba = (1.0, 1.0, 1.0, 1.0)
 
 # Sizes as fractions of the load's largest edge.
@@ -99,6 +106,7 @@ _JIB_WIDTH = 0.12
 _ROPE_WIDTH = 0.02
 _SHAFT_DIAMETER = 0.06
 _TEXT_HEIGHT = 0.25
+_HOOK_DIAMETER = 0.15
 
 _EPS = 1e-9
 """Parts shorter than this (m) are deleted rather than drawn."""
@@ -128,6 +136,8 @@ class MarkerParams:
         pivot_height: Z0, height of the jib pivot, m.
         wind_arrow_scale: Length of the wind arrow per wind speed, m per m/s.
         frame_id: Frame of the markers (the world frame).
+        hook_offset: With a hook block, the load's hook point in its body frame, m (the sling's
+            lower end); None: no hook block, no hook and sling markers.
     """
 
     load_size: Vec3 = (2.21, 0.85, 0.85)
@@ -135,6 +145,7 @@ class MarkerParams:
     pivot_height: float = 1.55
     wind_arrow_scale: float = 0.2
     frame_id: str = 'world'
+    hook_offset: Vec3 | None = None
 
     def __post_init__(self) -> None:
         size = tuple(float(v) for v in self.load_size)
@@ -142,6 +153,12 @@ class MarkerParams:
             msg = f'markers: load size must be three positive edges, m, got {list(self.load_size)!r}'
             raise ParameterError(msg)
         object.__setattr__(self, 'load_size', size)
+        if self.hook_offset is not None:
+            hook = tuple(float(v) for v in self.hook_offset)
+            if len(hook) != 3 or not all(math.isfinite(v) for v in hook):
+                msg = f'markers: hook offset must be three finite numbers, m, got {list(self.hook_offset)!r}'
+                raise ParameterError(msg)
+            object.__setattr__(self, 'hook_offset', hook)
         for name in ('pivot_radius', 'pivot_height'):
             if not math.isfinite(getattr(self, name)):
                 msg = f'markers: {name} must be finite, got {getattr(self, name)!r}'
@@ -159,12 +176,16 @@ class MarkerParams:
         """
         v = config.defaults()
         v.update({name: config.check_value(name, value) for name, value in values.items()})
+        hook_offset = None
+        if v['hook.mass'] > 0.0:  # the load's hook point: load.hook_offset, [] the top face's centre
+            hook_offset = tuple(v['load.hook_offset']) or (0.0, 0.0, 0.5 * v['load.size'][2])
         return cls(
             load_size=tuple(v['load.size']),  # type: ignore[arg-type]
             pivot_radius=v['crane.pivot_radius'],
             pivot_height=v['crane.pivot_height'],
             wind_arrow_scale=v['markers.wind_arrow_scale'],
             frame_id=v['frame_id'],
+            hook_offset=hook_offset,  # type: ignore[arg-type]
         )
 
 
@@ -286,7 +307,7 @@ def marker_array(snap: Snapshot, params: MarkerParams, *, level: int | None = No
 
     Returns:
         A visualization_msgs/msg/MarkerArray (rosbags object) with the markers listed in the
-        module's docstring, in that order.
+        module's docstring, in that order (the hook and the sling only with params.hook_offset).
 
     Raises:
         ValueError: The level is not a WindLevel.
@@ -348,6 +369,13 @@ def marker_array(snap: Snapshot, params: MarkerParams, *, level: int | None = No
         header, 'tension', 0, _M.TEXT_VIEW_FACING, pose=_pose(middle), scale=(0.0, 0.0, text_height),
         colour=TEXT_COLOUR, text=tension_text(snap.tension, slack=snap.slack),
     )
-    return _T['visualization_msgs/msg/MarkerArray'](
-        markers=[base, turret, jib, rope, load, arrow, wind_label, tension]
-    )
+    parts = [base, turret, jib, rope, load, arrow, wind_label, tension]
+    if params.hook_offset is not None:  # a hook block: snap.hook is where the rope ends, the hook block
+        d = _HOOK_DIAMETER * unit
+        parts.append(_marker(header, 'hook', 0, _M.SPHERE, pose=_pose(hook), scale=(d, d, d), colour=HOOK_COLOUR))
+        r = quat_to_matrix(snap.orientation)
+        h = params.hook_offset
+        point = tuple(p[i] + r[i][0] * h[0] + r[i][1] * h[1] + r[i][2] * h[2] for i in range(3))
+        parts.append(_line(header, 'sling', 0, hook, point, _ROPE_WIDTH * unit,  # type: ignore[arg-type]
+                           SLACK_ROPE_COLOUR if snap.slack else ROPE_COLOUR))
+    return _T['visualization_msgs/msg/MarkerArray'](markers=parts)

@@ -197,3 +197,46 @@ def test_simulate_with_a_hook_block_validates_exactly(tmp_path: Path) -> None:
     report = validate(out)
     assert report.reproduced, [q for q in report.quantities if q.max > 0.0]
     assert all(q.max == 0.0 for q in report.quantities)
+
+
+# Markers ----------------------------------------------------------------------------------
+
+
+def test_markers_draw_the_hook_block_and_the_sling() -> None:
+    """With a hook block the rope ends at it, a sphere marks it and the sling runs on to the load's hook point."""
+    from crane_wind_sim.messages import markers
+
+    params = markers.MarkerParams.from_values(config.resolve(overrides=ON))
+    assert markers.MarkerParams.from_values(config.defaults()).hook_offset is None
+    sim, run = _slewing()
+    for snap, row in run[::60]:
+        rec = records(row)
+        array = markers.marker_array(snap, params)
+        parts = {(m.ns, m.id): m for m in array.markers}
+        assert [(m.ns, m.id) for m in array.markers][-2:] == [('hook', 0), ('sling', 0)]
+        sphere = parts['hook', 0].pose.position
+        assert_allclose([sphere.x, sphere.y, sphere.z], rec['hook_position'], atol=1e-9)
+        rope_end = parts['rope', 0].points[1]
+        assert_allclose([rope_end.x, rope_end.y, rope_end.z], rec['hook_position'], atol=1e-9)
+        top, bottom = parts['sling', 0].points
+        assert_allclose([top.x, top.y, top.z], rec['hook_position'], atol=1e-9)
+        w, x, y, z = snap.orientation
+        point = np.asarray(snap.position) + Rotation.from_quat((x, y, z, w)).apply(sim.params.load.hook_offset)
+        assert_allclose([bottom.x, bottom.y, bottom.z], point, atol=1e-12)
+        assert np.linalg.norm(point - rec['hook_position']) == pytest.approx(1.5, rel=1e-9)
+    plain = markers.marker_array(run[0][0], markers.MarkerParams.from_values(config.defaults()))
+    assert len(plain.markers) == 8
+
+
+def test_marker_bags_from_both_loops_are_the_same(tmp_path: Path) -> None:
+    """simulate --markers with a hook block: the batched bag is the tick-by-tick one, with the hook's markers."""
+    got = []
+    for batch in (False, True):
+        out = tmp_path / ('batch' if batch else 'tick') / 'bag'
+        simulate(SimulateOptions(scenario='paper-crane-cycle', duration_s=1.0, overrides=ON, out=out, batch=batch,
+                                 markers=True))
+        got.append(next(out.glob('*.mcap')).read_bytes())
+    assert got[0] == got[1]
+    arrays = [m.msg for m in read_messages(tmp_path / 'batch' / 'bag',
+                                           topics={'/crane_wind_sim/markers': 'visualization_msgs/msg/MarkerArray'})]
+    assert arrays and all(a.markers[-1].ns == 'sling' for a in arrays)
