@@ -232,3 +232,15 @@ def test_a_c_host_gets_what_fmpy_gets(crane_fmu: Path, tmp_path: Path) -> None:
     ref = simulate_fmu(str(crane_fmu), stop_time=2.0, step_size=STEP, output_interval=STEP, input=sig, output=outputs)
     np.testing.assert_allclose(got, [ref[-1][n] for n in outputs], rtol=1e-12, atol=1e-12)
     assert ref[-1]['joint_states.slew'] - ref[0]['joint_states.slew'] > 0.3  # it slewed
+
+
+def test_fmu_takes_a_hook_block(crane_fmu: Path) -> None:
+    """hook.mass and sling.length are FMU parameters: at rest the rope carries the hook block and the load."""
+    names = {v.name for v in read_model_description(str(crane_fmu)).modelVariables}
+    assert {'hook.mass', 'hook.size', 'sling.length'} <= names
+    plain = simulate_fmu(str(crane_fmu), stop_time=1.0, step_size=0.1, output=list(OUTPUTS))
+    result = simulate_fmu(str(crane_fmu), stop_time=1.0, step_size=0.1, output=list(OUTPUTS),
+                          start_values={'load.mass': 1000.0, 'hook.mass': 80.0, 'sling.length': 1.5})
+    np.testing.assert_allclose(result['rope.tension'], 1080.0 * 9.81, rtol=1e-9)
+    # The load hangs the sling lower than on the rope alone.
+    assert result['load.position.z'][-1] == pytest.approx(plain['load.position.z'][-1] - 1.5, abs=1e-9)
