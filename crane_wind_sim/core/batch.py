@@ -24,7 +24,7 @@ from .divergence import check_state
 from .inputs import ABSURD_WIND, joint_index
 from .jit import jit
 from .kernel import A_BASE, A_CRANE, A_TIP, A_WIND, WIND, piece_args, state_ok, tick, tip_reading_scale
-from .load import C_EXPONENT, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
+from .load import C_EXPONENT, C_HOOK_MASS, C_HX, C_HY, C_HZ, C_PROFILE, C_ZA, STATE_SIZE
 from .params import JOINT_NAMES, SimParams
 from .rotation import quat_to_matrix
 from .simulation import Simulation
@@ -43,21 +43,29 @@ def observe_into(y: np.ndarray, q: np.ndarray, qd: np.ndarray, args: np.ndarray,
     in JOINT_NAMES order, and the air velocity at the load's height (3, world, m/s). args is a
     piece's argument array with the constants, the crane, the held wind and the tip flag, and its
     base block (A_BASE) the base at the time observed (Simulation.base_block) if it moves: the
-    swing is then the rope's from the moved tip, in the world frame.
+    swing is then the rope's from the moved tip, in the world frame. The swing is the rope's, tip
+    to hook: with a hook block (hook.mass > 0 in args' constants) y is the state of 19 (hook.py:
+    the load's 13, then the hook block's position and velocity) and the rope ends at the hook
+    block, as the record's hook does (initial.rope_angles sets the same angles).
     """
     zero = np.zeros(4)
     tip, tip_v, tip_a = boom_tip(q, qd, zero, args[A_CRANE], args[A_CRANE + 1])
     if args[A_BASE + B_ON] != 0.0:  # a moving base carries the tip (args' block at the time observed)
         tip, tip_v, tip_a = moved(args, A_BASE, 0.0, tip, tip_v, tip_a)
-    r = quat_to_matrix((y[6], y[7], y[8], y[9]))
-    h = (args[C_HX], args[C_HY], args[C_HZ])
-    w = (y[10], y[11], y[12])
-    wh = (w[1] * h[2] - w[2] * h[1], w[2] * h[0] - w[0] * h[2], w[0] * h[1] - w[1] * h[0])
     d = np.empty(3)
     dd = np.empty(3)
-    for i in range(3):
-        d[i] = y[i] + r[i][0] * h[0] + r[i][1] * h[1] + r[i][2] * h[2] - tip[i]
-        dd[i] = y[3 + i] + r[i][0] * wh[0] + r[i][1] * wh[1] + r[i][2] * wh[2] - tip_v[i]
+    if args[C_HOOK_MASS] > 0.0:  # the rope ends at the hook block (hook.py's state of 19)
+        for i in range(3):
+            d[i] = y[STATE_SIZE + i] - tip[i]
+            dd[i] = y[STATE_SIZE + 3 + i] - tip_v[i]
+    else:
+        r = quat_to_matrix((y[6], y[7], y[8], y[9]))
+        h = (args[C_HX], args[C_HY], args[C_HZ])
+        w = (y[10], y[11], y[12])
+        wh = (w[1] * h[2] - w[2] * h[1], w[2] * h[0] - w[0] * h[2], w[0] * h[1] - w[1] * h[0])
+        for i in range(3):
+            d[i] = y[i] + r[i][0] * h[0] + r[i][1] * h[1] + r[i][2] * h[2] - tip[i]
+            dd[i] = y[3 + i] + r[i][0] * wh[0] + r[i][1] * wh[1] + r[i][2] * wh[2] - tip_v[i]
     tx, ty, tx_d, ty_d, _, _ = rope_angles(
         (d[0], d[1], d[2]), (dd[0], dd[1], dd[2]), (0.0, 0.0, 0.0))
     out[0] = tx
@@ -144,7 +152,8 @@ class Batch:
                    'must be 0 (core.Simulation and CraneWindEnv take them)')
             raise ParameterError(msg)
         if params.hook.enabled:
-            msg = f'a batch runs without a hook block, got hook.mass = {params.hook.mass!r} kg'
+            msg = (f'a batch runs without a hook block, got hook.mass = {params.hook.mass!r} kg '
+                   '(core.Simulation and CraneWindEnv take one)')
             raise ParameterError(msg)
         self.params = params
         self.joints = tuple(joint_index(j) for j in joints)

@@ -124,6 +124,11 @@ class Simulation:
         """Return a copy of the load's state vector (see load.py)."""
         return records(self._rec)['state'].copy()
 
+    @property
+    def hook_state(self) -> np.ndarray:
+        """Return a copy of the hook block's position and velocity (6, world; hook.py), zeros without one."""
+        return records(self._rec)['hook_state'].copy()
+
     def base_block(self) -> np.ndarray:
         """Return the base now as a base block (base.py's layout B_*): moved(block, 0, 0.0, ...) carries a point.
 

@@ -7,7 +7,9 @@ simulator step it (core.Simulation), and returns the swing, the joints and the w
 offline simulator feeds it: a message every 1/rate from t = 0, in force from the first tick at or
 after it. The crane may stand on a moving base (core/base.py): the sea state and tilt of the
 parameters (base.*) and a base acceleration, constant or a function of the sim time, set at every
-tick as the wind is. See docs/controller-design.md.
+tick as the wind is. With a hook block (hook.mass > 0, core/hook.py) the swing observed is the rope's,
+from the boom tip to the hook block (the angles initial.rope_angles sets); info's load_position is
+the load's centre of mass below it. See docs/controller-design.md.
 """
 
 from __future__ import annotations
@@ -174,6 +176,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         p = self.params
         self._moving_base = self.base_acceleration is not None or sea_state(p)[B_ON] != 0.0
         """Whether the observation carries the boom tip on the moving base (else the fixed base's arithmetic)."""
+        self._hooked = p.hook.enabled
+        """Whether a hook block hangs between rope and load (hook.mass > 0): the rope ends at it."""
         self._indices = [JOINT_NAMES.index(j) for j in self.joints]
         vmax = np.array([p.crane.limits[j].max_velocity for j in self._indices])
         self.action_space = gym.spaces.Box(-vmax, vmax, dtype=np.float64)
@@ -204,6 +208,8 @@ class CraneWindEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._moving_base:
             self._args[A_BASE:A_BASE + BASE_SIZE] = self.simulation.base_block()
         y = self.simulation.state
+        if self._hooked:  # observe_into takes the state of 19: the rope ends at the hook block
+            y = np.concatenate((y, self.simulation.hook_state))
         q, qd = self.simulation.joints
         out = np.empty(OBSERVATION_SIZE)
         observe_into(y, np.array(q), np.array(qd), self._args, out)

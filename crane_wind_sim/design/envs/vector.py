@@ -7,6 +7,7 @@ reward 0).
 
 The batch has no moving base (core.batch): a base_acceleration, and parameters with a sea state or a
 tilt (base.*), are refused with a ParameterError; CraneWindEnv (or vectorization_mode='sync') takes them.
+Nor does it carry a hook block: hook.mass > 0 is refused the same way.
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class CraneWindVectorEnv(VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
 
         Raises:
             ParameterError: As CraneWindEnv; or a moving base (base_acceleration, a sea state or a
-                tilt), which the batch does not support.
+                tilt) or a hook block (hook.mass > 0), which the batch does not support.
         """
         if base_acceleration is not None:
             msg = ('the vector env does not support a moving base (base_acceleration): its batch has no base; '
