@@ -172,3 +172,36 @@ def test_elastic_rope_and_unknown_joints_are_refused() -> None:
         linearize(_params('paper-crane-cycle', 'rope.model:=elastic'))
     with pytest.raises(ParameterError, match='boom'):
         linearize(_params('paper-crane-cycle'), joints=('boom',))
+
+
+@pytest.mark.parametrize(('override', 'name'), [
+    ('base.heave.amplitude:=0.5', r'base\.heave\.amplitude'),
+    ('base.roll.amplitude:=0.05', r'base\.roll\.amplitude'),
+    ('base.pitch.amplitude:=0.05', r'base\.pitch\.amplitude'),
+    ('base.tilt:=[0.0, 0.02]', r'base\.tilt'),
+])
+def test_a_moving_or_tilted_base_is_refused_naming_the_parameter(override: str, name: str) -> None:
+    """A sea state (a harmonic with a period) or a tilt: no hanging equilibrium on a level, still base."""
+    period = [f'base.{override.split(".")[1]}.period:=6.0'] if 'amplitude' in override else []
+    with pytest.raises(ParameterError, match=name):
+        linearize(_params('paper-crane-cycle', override, *period))
+
+
+def test_a_harmonic_that_is_off_is_not_refused() -> None:
+    """An amplitude with period 0 is off (core/base.py): the model is the still base's, exactly."""
+    still = linearize(_params('paper-crane-cycle'))
+    off = linearize(_params('paper-crane-cycle', 'base.heave.amplitude:=0.5'))
+    for a, b in zip(off, still):
+        np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize('hook', [False, True])
+def test_the_outrigger_feature_leaves_the_model_unchanged(hook: bool) -> None:
+    """stability.enabled computes the pad reactions after the motion: A, B, C, D and x0 are the same, exactly."""
+    extra = ['hook.mass:=40.0', 'sling.length:=2.0'] if hook else []
+    op = OperatingPoint(wind=(6.0, 2.0, 0.0))
+    plain = linearize(_params('paper-crane-cycle', *extra), op, joints=('slew', 'luff'))
+    stable = linearize(_params('paper-crane-cycle', 'stability.enabled:=true', *extra), op, joints=('slew', 'luff'))
+    assert stable.states == plain.states and stable.outputs == plain.outputs
+    for a, b in zip((*stable, stable.x0, stable.y0), (*plain, plain.x0, plain.y0)):
+        np.testing.assert_array_equal(a, b)

@@ -19,6 +19,11 @@ With a hook block (hook.mass > 0, core/hook.py) the swing states are HOOK_SWING_
 angles theta_x, theta_y (tip to hook), the sling's sling_x, sling_y (hook to the load's hook point, the
 same convention), the load's rotation, and their rates; inputs and outputs as above.
 
+The crane stands on a level base that is still: a sea state or a tilt (base.*, core/base.py) is
+refused (a moving base has no hanging equilibrium). The outrigger reactions (stability.*,
+core/stability.py) follow from the motion without acting on it: stability.enabled leaves the
+model as it is.
+
 The rigid rope's constraint is exact in these coordinates (the hook stays on the sphere of radius
 chi about the tip), so the model has no constraint-drift modes. A joint that is not chosen stays at
 its operating-point position. The drag's projected area has a kink where a box face lies along
@@ -307,6 +312,28 @@ def _equilibrium(coords: _Coordinates, u0: np.ndarray) -> np.ndarray:
     return x.copy()
 
 
+def _check_fixed_base(params: SimParams) -> None:
+    """Refuse a sea state or a tilt (base.*, core/base.py), naming the first parameter that sets one.
+
+    On a heaving, rolling or pitching base the load has no hanging equilibrium to linearise about
+    (the tip moves with time); the model here stands on a level base that is still, and a tilt is
+    not carried into it.
+
+    Raises:
+        ParameterError: A harmonic of the sea state that acts (amplitude and period not 0) or a tilt.
+    """
+    base = params.base
+    for motion, (amplitude, period, _) in (('heave', base.heave), ('roll', base.roll), ('pitch', base.pitch)):
+        if amplitude != 0.0 and period > 0.0:
+            msg = (f'linearize needs a base that stands still: base.{motion}.amplitude = {amplitude!r} '
+                   f'(period {period!r} s) moves it, and a moving base has no hanging equilibrium')
+            raise ParameterError(msg)
+    if any(v != 0.0 for v in base.tilt):
+        msg = (f'linearize needs a level base: base.tilt = {list(base.tilt)!r} rad is not carried into '
+               'the model (set it to [0.0, 0.0])')
+        raise ParameterError(msg)
+
+
 def linearize(
     params: SimParams, operating_point: OperatingPoint | None = None, *, joints: Sequence[int | str] = ('slew',)
 ) -> LinearModel:
@@ -318,11 +345,13 @@ def linearize(
         joints: The joints whose position and velocity are states and acceleration an input.
 
     Raises:
-        ParameterError: An elastic rope, an unknown joint, or no equilibrium found.
+        ParameterError: An elastic rope, a moving or tilted base (base.*), an unknown joint, or no
+            equilibrium found.
     """
     if params.rope.model != 'rigid':
         msg = f"linearize needs rope.model 'rigid' (minimal coordinates), got {params.rope.model!r}"
         raise ParameterError(msg)
+    _check_fixed_base(params)
     try:
         indices = tuple(joint_index(j) for j in joints)
     except InputError as exc:
