@@ -1,10 +1,11 @@
 """Record topics to a rosbag2 bag: what ``crane-wind-sim record`` runs (rclpy, no ros2cli).
 
 What is recorded:
-    The selected topics (default: the simulator node's inputs, outputs and applied inputs, plus
-    ``/clock`` and ``/diagnostics``), each from the moment a publisher of it appears in the ROS graph (polled
-    every :data:`DISCOVERY_PERIOD_S`); a topic with no publisher is never subscribed, so that
-    its QoS and type can be taken from the publishers. Messages are taken as raw CDR and stored
+    The selected topics (default: the simulator node's inputs, outputs and applied inputs, the
+    optional features' among them, plus ``/clock`` and ``/diagnostics``), each from the moment a
+    publisher of it appears in the ROS graph (polled every :data:`DISCOVERY_PERIOD_S`); a topic
+    with no publisher is never subscribed, so that its QoS and type can be taken from the
+    publishers. Messages are taken as raw CDR and stored
     unchanged. Types come from the graph and must be ROS 2 Jazzy types (rosbags' Jazzy store);
     other topics are reported and skipped.
 
@@ -69,7 +70,7 @@ from rosgraph_msgs.msg import Clock
 from .. import config, stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
-from ..messages.interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, resolve
+from ..messages.interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, STABILITY_OUTPUTS, resolve
 from ..messages.typestore import jazzy_typestore
 from ..package import __version__
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -141,10 +142,14 @@ class RecordSummary(NamedTuple):
 def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> list[str]:
     """Return the topics recorded by default: the node's inputs, outputs and applied inputs, /clock, /diagnostics.
 
-    The applied inputs (its parameter changes among them) are what validate replays exactly.
+    The applied inputs (its parameter changes among them) are what validate replays exactly. The
+    outputs include those of the features that are off by default (the outrigger reactions and the
+    tipping margin, interface.STABILITY_OUTPUTS), as the inputs and applied inputs include the
+    moving base's: a topic is subscribed once a publisher of it appears, so a run with a feature on
+    keeps its topics and one without it simply has none of them.
     """
     names = [resolve(t.name, namespace=namespace, node=node) for t in INPUTS.values()]
-    names += [resolve(t.name, namespace=namespace, node=node) for t in OUTPUTS.values()]
+    names += [resolve(t.name, namespace=namespace, node=node) for t in (*OUTPUTS.values(), *STABILITY_OUTPUTS.values())]
     names += [resolve(t.name, namespace=namespace, node=node) for t in APPLIED.values()]
     return names + [x for x in EXTRA_TOPICS if x not in names]
 

@@ -65,7 +65,11 @@ def test_default_topics_are_the_node_interface() -> None:
     assert {'/crane1/crane_wind_sim/applied/joint_commands', '/crane1/crane_wind_sim/applied/wind',
             '/crane1/crane_wind_sim/applied/parameters'} <= set(topics)
     assert topics[-2:] == ['/clock', '/diagnostics']
-    assert len(topics) == len(set(topics)) == 20  # with the moving base's input and its applied stream
+    assert {'/crane1/base/acceleration', '/crane1/crane_wind_sim/applied/base_acceleration',
+            '/crane1/crane/outrigger_reactions', '/crane1/crane/tipping_margin'} <= set(topics)
+    # 5 inputs, 9 outputs, the 2 of the outrigger feature (stability.enabled), 4 applied streams and
+    # /clock, /diagnostics: the optional features' topics are listed, recorded once they are published.
+    assert len(topics) == len(set(topics)) == 22
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
