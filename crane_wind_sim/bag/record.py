@@ -70,7 +70,7 @@ from rosgraph_msgs.msg import Clock
 from .. import config, stamps
 from ..core.checks import NumberError, number
 from ..errors import BagError, one_line
-from ..messages.interface import APPLIED, APPLIED_DEPTH, INPUTS, OUTPUTS, STABILITY_OUTPUTS, resolve
+from ..messages.interface import APPLIED, APPLIED_DEPTH, HOOK_OUTPUTS, INPUTS, OUTPUTS, STABILITY_OUTPUTS, resolve
 from ..messages.typestore import jazzy_typestore
 from ..package import __version__
 from .keys import LOG_TIME_KEY, PARAMS_KEY, SOURCE_KEY
@@ -144,12 +144,13 @@ def default_topics(*, namespace: str = '/', node: str = config.NODE_NAME) -> lis
 
     The applied inputs (its parameter changes among them) are what validate replays exactly. The
     outputs include those of the features that are off by default (the outrigger reactions and the
-    tipping margin, interface.STABILITY_OUTPUTS), as the inputs and applied inputs include the
-    moving base's: a topic is subscribed once a publisher of it appears, so a run with a feature on
-    keeps its topics and one without it simply has none of them.
+    tipping margin, interface.STABILITY_OUTPUTS; the hook block's pose and sling, HOOK_OUTPUTS), as
+    the inputs and applied inputs include the moving base's: a topic is subscribed once a publisher
+    of it appears, so a run with a feature on keeps its topics and one without it has none of them.
     """
     names = [resolve(t.name, namespace=namespace, node=node) for t in INPUTS.values()]
-    names += [resolve(t.name, namespace=namespace, node=node) for t in (*OUTPUTS.values(), *STABILITY_OUTPUTS.values())]
+    optional = (*STABILITY_OUTPUTS.values(), *HOOK_OUTPUTS.values())
+    names += [resolve(t.name, namespace=namespace, node=node) for t in (*OUTPUTS.values(), *optional)]
     names += [resolve(t.name, namespace=namespace, node=node) for t in APPLIED.values()]
     return names + [x for x in EXTRA_TOPICS if x not in names]
 

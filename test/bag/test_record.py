@@ -66,10 +66,12 @@ def test_default_topics_are_the_node_interface() -> None:
             '/crane1/crane_wind_sim/applied/parameters'} <= set(topics)
     assert topics[-2:] == ['/clock', '/diagnostics']
     assert {'/crane1/base/acceleration', '/crane1/crane_wind_sim/applied/base_acceleration',
-            '/crane1/crane/outrigger_reactions', '/crane1/crane/tipping_margin'} <= set(topics)
-    # 5 inputs, 9 outputs, the 2 of the outrigger feature (stability.enabled), 4 applied streams and
-    # /clock, /diagnostics: the optional features' topics are listed, recorded once they are published.
-    assert len(topics) == len(set(topics)) == 22
+            '/crane1/crane/outrigger_reactions', '/crane1/crane/tipping_margin',
+            '/crane1/hook/pose', '/crane1/sling/tension'} <= set(topics)
+    # 5 inputs, 9 outputs, the 2 of the outrigger feature (stability.enabled) and the 2 of the hook
+    # block (hook.mass > 0), 4 applied streams and /clock, /diagnostics: the optional features' topics
+    # are listed, recorded once they are published.
+    assert len(topics) == len(set(topics)) == 24
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
