@@ -64,6 +64,7 @@ from .load import (
     _dot,
     _mul,
     _mul_t,
+    body_rates,
 )
 from .rope_drag import rope_drag
 from .rotation import quat_to_matrix
@@ -175,19 +176,7 @@ def hook_derivatives(
         sling = -(r2 + tension * m21) / m22
 
     dy = np.empty(HOOKED_STATE_SIZE)
-    dy[0] = vx
-    dy[1] = vy
-    dy[2] = vz
-    dy[3] = (force[0] - sling * u2[0]) / m
-    dy[4] = (force[1] - sling * u2[1]) / m
-    dy[5] = (force[2] - sling * u2[2]) / m - g
-    dy[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    dy[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    dy[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
-    dy[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    dy[10] = a0[0] + sling * a1[0]
-    dy[11] = a0[1] + sling * a1[1]
-    dy[12] = a0[2] + sling * a1[2]
+    body_rates(dy, y, force, sling, u2, a0, a1, m, g)  # the load, hanging from the sling
     for i in range(3):
         dy[13 + i] = hv[i]
         dy[16 + i] = ah[i] + (sling * u2[i] - tension * u1[i]) / mh

@@ -105,6 +105,30 @@ def _dot(a: Vec3, b: Vec3) -> float:
 
 
 @jit
+def body_rates(dy: np.ndarray, y: np.ndarray, force: Vec3, tension: float, u: Vec3, a0: Vec3, a1: Vec3,
+               m: float, g: float) -> None:
+    """Write the load's rates into dy[0:13]: p' = v, v' = (F - T u)/m - g e_z, q' = q (0, omega)/2, omega' = a0 + T a1.
+
+    force is every force but the rope's and gravity, T u the rope's (or the sling's) pull on the
+    hook point, a0 + T a1 the body-frame angular acceleration (Euler's equations).
+    """
+    qw, qx, qy, qz, wx, wy, wz = y[6], y[7], y[8], y[9], y[10], y[11], y[12]
+    dy[0] = y[3]
+    dy[1] = y[4]
+    dy[2] = y[5]
+    dy[3] = (force[0] - tension * u[0]) / m
+    dy[4] = (force[1] - tension * u[1]) / m
+    dy[5] = (force[2] - tension * u[2]) / m - g
+    dy[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
+    dy[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
+    dy[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
+    dy[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
+    dy[10] = a0[0] + tension * a1[0]
+    dy[11] = a0[1] + tension * a1[1]
+    dy[12] = a0[2] + tension * a1[2]
+
+
+@jit
 def derivatives(
     y: np.ndarray, c: np.ndarray, ends: np.ndarray, wind: np.ndarray
 ) -> tuple[np.ndarray, float, Vec3, Vec3, Vec3, float, float]:
@@ -187,19 +211,7 @@ def derivatives(
             tension = max(0.0, c[C_EA] * stretch / chi + c[C_DAMPING] * rate)
 
     dy = np.empty(13)
-    dy[0] = vx
-    dy[1] = vy
-    dy[2] = vz
-    dy[3] = (ext[0] - tension * u[0]) / m
-    dy[4] = (ext[1] - tension * u[1]) / m
-    dy[5] = (ext[2] - tension * u[2]) / m - g
-    dy[6] = 0.5 * (-qx * wx - qy * wy - qz * wz)
-    dy[7] = 0.5 * (qw * wx + qy * wz - qz * wy)
-    dy[8] = 0.5 * (qw * wy - qx * wz + qz * wx)
-    dy[9] = 0.5 * (qw * wz + qx * wy - qy * wx)
-    dy[10] = a0[0] + tension * a1[0]
-    dy[11] = a0[1] + tension * a1[1]
-    dy[12] = a0[2] + tension * a1[2]
+    body_rates(dy, y, ext, tension, u, a0, a1, m, g)
     return dy, tension, u, air, force, area, dist
 
 
