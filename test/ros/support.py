@@ -6,7 +6,7 @@ import math
 import os
 import signal
 import subprocess
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -148,3 +148,20 @@ def send(h: Harness, key: str, msg: Any) -> None:
 def step(h: Harness, n: int = 1) -> list[Any]:
     """Call ~/step n times; return the responses."""
     return [h.trigger('~/step') for _ in range(n)]
+
+
+def write_received(h: Harness, bag: Path, topics: Iterable[tuple[str, str]]) -> Path:
+    """Write what h received on each (topic, type) into a bag (raw, log time the message's index); return it.
+
+    Enough for validate of a lockstep run: the applied streams and the outputs as the node sent them.
+    """
+    from crane_wind_sim.bag import BagWriter
+
+    topics = list(topics)
+    with BagWriter(bag) as writer:
+        for name, kind in topics:
+            writer.add_topic(name, kind)
+        for name, _ in topics:
+            for i, data in enumerate(h.received[name].raw):
+                writer.write_raw(name, i, data)
+    return bag

@@ -8,7 +8,7 @@ from crane_wind_sim import config
 from crane_wind_sim.messages import interface
 from crane_wind_sim.stamps import stamp_ns
 
-from .support import RELIABLE_WIND, running, send, step
+from .support import RELIABLE_WIND, running, send, step, write_received
 
 T = interface.TYPESTORE.types
 DT_NS = 10_000_000
@@ -26,7 +26,6 @@ def test_a_run_on_a_moving_base_replays_exactly(ros_domain_id: int, tmp_path) ->
     """A sea state and base accelerations: sent on ~/applied where they change, the recording re-simulates to the bit."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    from crane_wind_sim.bag import BagWriter
     from crane_wind_sim.bag.validate import validate
 
     latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -50,14 +49,8 @@ def test_a_run_on_a_moving_base_replays_exactly(ros_domain_id: int, tmp_path) ->
         bases = [(stamp_ns(m.header.stamp), m.accel.linear.x) for m in h.received[topic].messages]
         assert bases == [(3 * DT_NS, 0.8), (13 * DT_NS, 0.0)]
         assert h.node.simulation.snapshot().boom_tip[0] > 0.01  # the base carried the tip along x
-        bag = tmp_path / 'applied'
-        with BagWriter(bag) as writer:
-            topics = [*applied.values(), *((interface.resolve(t.name), t.msgtype) for t in interface.OUTPUTS.values())]
-            for name, kind in topics:
-                writer.add_topic(name, kind)
-            for name, _ in topics:
-                for i, data in enumerate(h.received[name].raw):
-                    writer.write_raw(name, i, data)
+        bag = write_received(h, tmp_path / 'applied',
+                             [*applied.values(), *((interface.resolve(t.name), t.msgtype) for t in interface.OUTPUTS.values())])
     report = validate(bag)
     assert report.time_base == 'applied'
     assert report.reproduced, [q for q in report.quantities if q.max > 0.0]

@@ -10,7 +10,7 @@ from crane_wind_sim import config
 from crane_wind_sim.core.snapshot import records
 from crane_wind_sim.messages import interface
 
-from .support import RELIABLE_WIND, running, send, step
+from .support import RELIABLE_WIND, running, send, step, write_received
 
 T = interface.TYPESTORE.types
 HOOK = {'hook.mass': 80.0, 'sling.length': 1.5, 'hook.size': 0.3}
@@ -30,7 +30,6 @@ def test_a_run_with_a_hook_block_publishes_it_and_replays_exactly(ros_domain_id:
     """Wind and a slew with a hook block: the hook outputs are the node's record; the recording re-simulates to the bit."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-    from crane_wind_sim.bag import BagWriter
     from crane_wind_sim.bag.validate import validate
 
     latched = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -56,14 +55,8 @@ def test_a_run_with_a_hook_block_publishes_it_and_replays_exactly(ros_domain_id:
         force = sling.messages[-1].wrench.force
         assert [force.x, force.y, force.z] == rec['sling_force'].tolist()
         assert abs(force.x) + abs(force.y) > 1.0  # the wind leans the sling
-        bag = tmp_path / 'applied'
-        with BagWriter(bag) as writer:
-            topics = [*applied.values(), *((interface.resolve(t.name), t.msgtype) for t in outputs.values())]
-            for name, kind in topics:
-                writer.add_topic(name, kind)
-            for name, _ in topics:
-                for i, data in enumerate(h.received[name].raw):
-                    writer.write_raw(name, i, data)
+        bag = write_received(h, tmp_path / 'applied',
+                             [*applied.values(), *((interface.resolve(t.name), t.msgtype) for t in outputs.values())])
     report = validate(bag)
     assert report.time_base == 'applied'
     assert report.reproduced, [q for q in report.quantities if q.max > 0.0]
